@@ -29,3 +29,4 @@ LIB_SRCS += lib/src/co_402_drive.c
 LIB_SRCS += lib/src/co_drive.c
 LIB_SRCS += lib/src/ini.c
 LIB_SRCS += lib/src/trajectory.c
+LIB_SRCS += lib/src/outer.c

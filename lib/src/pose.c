@@ -136,3 +136,9 @@ int hx_pose_from_markers(const hx_pose_config *cfg, const hx_marker_set *markers
     out->markers = m;
     return HX_OK;
 }
+
+float hx_angle_wrap_pi(float a_rad)
+{
+    const float pi = 3.14159265358979f;
+    return a_rad - 2.0f * pi * floorf((a_rad + pi) / (2.0f * pi));
+}

@@ -47,11 +47,6 @@ float hx_traj_quintic(float tau)
     return t * t * t * (10.0f + t * (-15.0f + 6.0f * t));
 }
 
-static float wrap_pi(float a)
-{
-    return a - 2.0f * PI_F * floorf((a + PI_F) / (2.0f * PI_F));
-}
-
 int hx_traj_p2p(const hx_pose *a, const hx_pose *b, float duration_s, float t_s, hx_pose *out)
 {
     if (a == NULL || b == NULL || out == NULL || !(duration_s > 0.0f))
@@ -68,7 +63,7 @@ int hx_traj_p2p(const hx_pose *a, const hx_pose *b, float duration_s, float t_s,
     for (int i = 0; i < 6; i++) {
         float d = w[i] - v[i];
         if (i >= 3)
-            d = wrap_pi(d);
+            d = hx_angle_wrap_pi(d);
         r[i] = v[i] + s * d;
     }
     out->x_mm = r[0];

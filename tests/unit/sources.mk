@@ -38,6 +38,7 @@ UNIT_TESTS += hx_co
 test_hx_co_SRCS := tools/hx-co-src/parse.c tools/hx-co-src/decode.c
 UNIT_TESTS += ini
 UNIT_TESTS += trajectory
+UNIT_TESTS += outer
 # Stereo calibration (apps/vision/calib.h), detection and the pipeline:
 # linked with libhexavis_vision.a and the simulated camera.
 UNIT_TESTS += vision_calib

@@ -76,6 +76,9 @@ void hx_rot_to_zyx(const hx_mat3 *R, float *alpha_rad, float *beta_rad, float *g
 /** @brief The unit quaternion (w, x, y, z), w >= 0, of a rotation matrix. */
 void hx_rot_to_quat(const hx_mat3 *R, float quat_wxyz[4]);
 
+/** @brief An angle taken to [−π, π), for differences of Euler angles. */
+float hx_angle_wrap_pi(float a_rad);
+
 #ifdef __cplusplus
 }
 #endif
