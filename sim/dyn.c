@@ -4,6 +4,7 @@
 #include "dyn_box2d.h"
 
 #include "hexavis/linalg.h"
+#include "hexavis/pose.h"
 #include "hexavis/prng.h"
 #include "hexavis/status.h"
 #include "hexavis/vec.h"
@@ -49,6 +50,9 @@ struct hx_dyn {
     float jac[NA][NA];           /* J at st.plate */
     float jac_prev[NA][NA];      /* J one substep earlier, for J̇ */
     float last_h_s;              /* that substep's length; 0 after a reset */
+    /* d(x, y, z, α, β, γ)/dt of st.plate over the last substep, mm/s and
+     * rad/s; 0 after a reset, a lock or a failed forward kinematics */
+    float plate_rate[NA];
     hx_dyn_state st;
 };
 
@@ -166,52 +170,98 @@ static void plate_setup(hx_dyn *d)
     d->plate_inertia_kgm2 = ip;
 }
 
+/* Whether an angle difference wrapped to [-π, π] exceeds tol (< π); the
+ * remainderf only for a difference past tol unwrapped, where it can
+ * matter. */
+static bool turn_exceeds(float diff_rad, float tol_rad)
+{
+    return fabsf(diff_rad) > tol_rad && fabsf(remainderf(diff_rad, TWO_PI)) > tol_rad;
+}
+
 /* Whether pose, the forward kinematics of the arm angles warm-started from
  * the last good pose, is the same assembly of the same chain, above the
- * base and clear of a parallel singularity (the LOCK_* limits). */
-static bool plate_assembled(const hx_dyn *d, const hx_pose *pose, bool continuous)
+ * base and clear of a parallel singularity (the LOCK_* limits); if so, jac
+ * receives J there. */
+static bool plate_assembled(const hx_dyn *d, const hx_pose *pose, bool continuous,
+                            float jac[NA][NA])
 {
     const hx_pose *prev = &d->st.plate;
     if (!(pose->z_mm > 0.0f))
         return false;
     float dx = pose->x_mm - prev->x_mm, dy = pose->y_mm - prev->y_mm, dz = pose->z_mm - prev->z_mm;
     if (continuous && (dx * dx + dy * dy + dz * dz > LOCK_JUMP_MM * LOCK_JUMP_MM ||
-        fabsf(remainderf(pose->alpha_rad - prev->alpha_rad, TWO_PI)) > LOCK_JUMP_RAD ||
+        turn_exceeds(pose->alpha_rad - prev->alpha_rad, LOCK_JUMP_RAD) ||
         fabsf(pose->beta_rad - prev->beta_rad) > LOCK_JUMP_RAD ||
-        fabsf(remainderf(pose->gamma_rad - prev->gamma_rad, TWO_PI)) > LOCK_JUMP_RAD))
+        turn_exceeds(pose->gamma_rad - prev->gamma_rad, LOCK_JUMP_RAD)))
         return false;
-    float th[NA];
-    hx_kin_diag diag;
-    if (hx_kin_inverse(&d->load_geom, pose, th, &diag) != HX_OK || diag.inv_cond < LOCK_INV_COND)
+    float th[NA], inv_cond;
+    if (hx_kin_inverse_jacobian(&d->load_geom, pose, th, &inv_cond, NULL, jac) != HX_OK ||
+        inv_cond < LOCK_INV_COND)
         return false;
     for (int i = 0; i < NA; i++)
-        if (fabsf(remainderf(th[i] - d->st.arm_rad[i], TWO_PI)) > LOCK_MODE_RAD)
+        if (turn_exceeds(th[i] - d->st.arm_rad[i], LOCK_MODE_RAD))
             return false;
     return true;
+}
+
+/* The last pose moved on by h_s at its last rate. */
+static hx_pose plate_predict(const hx_dyn *d, float h_s)
+{
+    const float *r = d->plate_rate;
+    hx_pose p = d->st.plate;
+    p.x_mm += r[0] * h_s;
+    p.y_mm += r[1] * h_s;
+    p.z_mm += r[2] * h_s;
+    p.alpha_rad += r[3] * h_s;
+    p.beta_rad += r[4] * h_s;
+    p.gamma_rad += r[5] * h_s;
+    return p;
+}
+
+/* plate_rate from the last pose to next, h_s later (α and γ wrap at ±π;
+ * β stays within ±π/2). */
+static void plate_rate_set(hx_dyn *d, const hx_pose *next, float h_s)
+{
+    const hx_pose *p = &d->st.plate;
+    float *r = d->plate_rate;
+    r[0] = (next->x_mm - p->x_mm) / h_s;
+    r[1] = (next->y_mm - p->y_mm) / h_s;
+    r[2] = (next->z_mm - p->z_mm) / h_s;
+    r[3] = hx_angle_wrap_pi(next->alpha_rad - p->alpha_rad) / h_s;
+    r[4] = (next->beta_rad - p->beta_rad) / h_s;
+    r[5] = hx_angle_wrap_pi(next->gamma_rad - p->gamma_rad) / h_s;
 }
 
 /* FK at the current arm angles and the Jacobian there.  Returns whether
  * both worked (and, with the plate coupled, whether the chain is still
  * assembled: plate_assembled()); on failure pose and Jacobian are left as
- * they were.  continuous: the pose must follow on from the last one. */
+ * they were.  continuous: the pose must follow on from the last one, one
+ * substep (last_h_s) later. */
 static bool update_plate(hx_dyn *d, bool continuous)
 {
+    /* Newton starts from the last pose moved on at its last rate, a guess
+     * off by a second-order term: one iteration usually converges where
+     * the last pose itself takes two, and to the same pose to float
+     * precision. */
+    hx_pose guess = continuous ? plate_predict(d, d->last_h_s) : d->st.plate;
     hx_pose pose;
-    int rc = hx_kin_forward(&d->load_geom, &d->cfg.fk, d->st.arm_rad, &d->st.plate, &pose,
-                            NULL);
-    if (rc != HX_OK)
-        return false;
-    if (d->plate_mass_kg > 0.0f) {
-        if (!plate_assembled(d, &pose, continuous))
-            return false;
+    bool ok = hx_kin_forward(&d->load_geom, &d->cfg.fk, d->st.arm_rad, &guess, &pose, NULL) ==
+              HX_OK;
+    if (ok && d->plate_mass_kg > 0.0f) {
         float jac[NA][NA];
-        if (hx_kin_jacobian(&d->load_geom, &pose, NULL, jac) != HX_OK)
-            return false;
-        memcpy(d->jac_prev, d->jac, sizeof d->jac);
-        memcpy(d->jac, jac, sizeof jac);
+        ok = plate_assembled(d, &pose, continuous, jac);
+        if (ok) {
+            memcpy(d->jac_prev, d->jac, sizeof d->jac);
+            memcpy(d->jac, jac, sizeof jac);
+        }
     }
-    d->st.plate = pose;
-    return true;
+    if (ok && continuous)
+        plate_rate_set(d, &pose, d->last_h_s);
+    else
+        memset(d->plate_rate, 0, sizeof d->plate_rate);
+    if (ok)
+        d->st.plate = pose;
+    return ok;
 }
 
 /* The wrench the arms must apply to the plate when the arms accelerate by
@@ -242,13 +292,26 @@ static void plate_wrench(const hx_dyn *d, const hx_mat3 *io, const float bias[NA
     w[5] = mom.z * 1e3f;
 }
 
+/* τ = Jᵀ w, N mm, with J of the current pose (update_plate() keeps it):
+ * the same torques hx_kin_torques() solves for, without redoing the
+ * kinematics of a pose whose Jacobian is already at hand. */
+static void joint_torques(const hx_dyn *d, const float w[NA], float tau_nmm[NA])
+{
+    for (int i = 0; i < NA; i++) {
+        float s = 0.0f;
+        for (int k = 0; k < NA; k++)
+            s += d->jac[k][i] * w[k];
+        tau_nmm[i] = s;
+    }
+}
+
 /* τ_p, N m, for the arm-side torques tau_arm (everything on the arm
  * bodies but the plate, gravity included).  The plate's inertial force
  * needs the arm accelerations of this very substep, so they are solved
  * for first, (I_a 1 + Jᵀ M_P J) θ̈ = tau_arm - Jᵀ w(θ̈ = 0), with the
  * arms resting on an end stop held still; then τ_p = -Jᵀ w(θ̈).  An
  * explicit (previous-substep) inertial force would be unstable: the plate
- * outweighs an arm by up to 10 times.  False if Jᵀ failed. */
+ * outweighs an arm by up to 10 times.  False if that solve failed. */
 static bool plate_torques(hx_dyn *d, const float tau_arm[NA], float tau_p[NA])
 {
     const hx_kin_geometry *g = &d->cfg.geometry;
@@ -265,20 +328,21 @@ static bool plate_torques(hx_dyn *d, const float tau_arm[NA], float tau_p[NA])
         zero[r6] = 0.0f;
     }
     plate_wrench(d, &io, bias, zero, w);
-    if (hx_kin_torques(&d->load_geom, x, w, tau_nmm) != HX_OK)
-        return false;
+    joint_torques(d, w, tau_nmm);
 
-    /* M = Jᵀ M_P J, kg m² (J in mm/rad for v: 1e-6) */
+    /* M = Jᵀ M_P J, kg m² (J in mm/rad for v: 1e-6); symmetric, so the
+     * lower triangle (all the Cholesky factorisation reads) is worked out
+     * and mirrored */
     float mm[NA * NA], rhs[NA], acc[NA];
     for (int i = 0; i < NA; i++) {
         hx_vec3 wi = hx_vec3_make(d->jac[3][i], d->jac[4][i], d->jac[5][i]);
         hx_vec3 iwi = hx_mat3_mul_vec(&io, wi);
-        for (int j = 0; j < NA; j++) {
+        for (int j = 0; j <= i; j++) {
             float v = 0.0f;
             for (int k = 0; k < 3; k++)
                 v += d->jac[k][i] * d->jac[k][j];
             hx_vec3 wj = hx_vec3_make(d->jac[3][j], d->jac[4][j], d->jac[5][j]);
-            mm[i * NA + j] = d->plate_mass_kg * 1e-6f * v + hx_vec3_dot(iwi, wj);
+            mm[i * NA + j] = mm[j * NA + i] = d->plate_mass_kg * 1e-6f * v + hx_vec3_dot(iwi, wj);
         }
         mm[i * NA + i] += d->arm_inertia_kgm2;
         rhs[i] = tau_arm[i] - tau_nmm[i] * 1e-3f;
@@ -303,8 +367,7 @@ static bool plate_torques(hx_dyn *d, const float tau_arm[NA], float tau_p[NA])
         return false;
 
     plate_wrench(d, &io, bias, acc, w);
-    if (hx_kin_torques(&d->load_geom, x, w, tau_nmm) != HX_OK)
-        return false;
+    joint_torques(d, w, tau_nmm);
     for (int i = 0; i < NA; i++)
         tau_p[i] = -tau_nmm[i] * 1e-3f;
     return true;
@@ -398,8 +461,7 @@ static void substep(hx_dyn *d, float h)
          * good pose.  The rotors run on behind their gear springs, which
          * then carry the motors' torques into the locked arms. */
         for (int i = 0; i < NA; i++)
-            hx_b2_arms_place(d->b2, i, d->st.motor_rad[i], d->st.motor_rad_s[i], before[i],
-                             0.0f);
+            hx_b2_arms_stop(d->b2, i, before[i]);
         read_bodies(d);
         memcpy(d->jac_prev, d->jac, sizeof d->jac);
     }

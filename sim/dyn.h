@@ -62,15 +62,16 @@
  * rods (mass m_p, inertia I_P about the plate origin; the rod halves as
  * point masses at the C_i) hang on the arms.  Every substep the plate pose
  * is the forward kinematics of the true arm angles (hx_kin_forward,
- * warm-started from the previous pose) and J its Jacobian there
- * (hx_kin_jacobian).  With the twist t = J θ̇ and its rate
+ * warm-started from the previous pose moved on at its last rate) and J its
+ * Jacobian there (hx_kin_inverse_jacobian, with the assembly check below).
+ * With the twist t = J θ̇ and its rate
  * ṫ = J θ̈ + J̇ θ̇ (J̇ θ̇ from the change of J over the last substep), the
  * wrench the arms must supply to the plate is
  *
  *     f = m_p (a + g Z_O)  [N],   m = I_P,O α + ω × I_P,O ω  [N mm]
  *
  * (a, α the linear and angular parts of ṫ, I_P,O = R I_P Rᵀ), and
- * hx_kin_torques maps it to the joints, τ = Jᵀ w; each arm feels the
+ * τ = Jᵀ w maps it to the joints (as hx_kin_torques); each arm feels the
  * reaction τ_p,i = −(Jᵀ w)_i.  So the arms are coupled through the plate:
  * its weight and inertia and every arm's motion load all six gearboxes.
  * The θ̈ in ṫ is this substep's, solved for before Box2D steps:
@@ -164,8 +165,11 @@ typedef struct hx_dyn_config {
 
     /* Integration */
     float max_substep_s;       /**< longest Box2D step, s, > 0; default 2e-4 */
-    int velocity_iterations;   /**< Box2D, >= 1; default 10 */
-    int position_iterations;   /**< Box2D, >= 1; default 4 */
+    /** Box2D, for the arms (the rotors need one, see dyn_box2d.cpp), >= 1;
+     *  default 10 */
+    int velocity_iterations;
+    /** Box2D, for the arms (the rotors need none), >= 1; default 4 */
+    int position_iterations;
     float gravity_mps2;        /**< m/s², >= 0 (0: no gravity); default 9.81 */
     /** false: the plate and the plate halves of the rods are left out, the
      *  arms are independent (for tests); default true */

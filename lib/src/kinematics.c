@@ -20,23 +20,6 @@ static float pair_azimuth(int k)
     return (2.0f * PI_F / 3.0f) * (float)k;
 }
 
-/* Azimuth of A_i (sign -1 for the first arm of a pair, +1 for the second). */
-static float base_joint_azimuth(const hx_kin_geometry *g, int i)
-{
-    float half = asinf(0.5f * g->base_pair_spacing_mm / g->base_radius_mm);
-    return pair_azimuth(i / 2) + ((i & 1) ? half : -half);
-}
-
-/* C_i: arm 2k+1 (i = 2k) leans towards the plate pair before its base pair,
- * arm 2k+2 towards the one after, so C1 and C2 straddle +X_P at
- * ±(60° - half-spacing angle). */
-static float plate_joint_azimuth(const hx_kin_geometry *g, int i)
-{
-    float half = asinf(0.5f * g->plate_pair_spacing_mm / g->plate_radius_mm);
-    float off = PI_F / 3.0f - half;
-    return pair_azimuth(i / 2) + ((i & 1) ? off : -off);
-}
-
 /* Everything about arm i that does not depend on the pose. */
 typedef struct arm_fixed {
     hx_vec3 a;  /* A_i, {O} */
@@ -45,16 +28,25 @@ typedef struct arm_fixed {
     hx_vec3 c;  /* C_i in {P} */
 } arm_fixed;
 
-static arm_fixed arm_setup(const hx_kin_geometry *g, int i)
+/* All six at once, so that the pair angles are worked out once per call. */
+static void arms_setup(const hx_kin_geometry *g, arm_fixed f[N])
 {
-    arm_fixed f;
-    float ab = base_joint_azimuth(g, i), ap = plate_joint_azimuth(g, i);
-    float aw = g->arm_azimuth_rad[i];
-    f.a = hx_vec3_make(g->base_radius_mm * cosf(ab), g->base_radius_mm * sinf(ab), 0.0f);
-    f.w = hx_vec3_make(cosf(aw), sinf(aw), 0.0f);
-    f.u = hx_vec3_make(f.w.y, -f.w.x, 0.0f);
-    f.c = hx_vec3_make(g->plate_radius_mm * cosf(ap), g->plate_radius_mm * sinf(ap), 0.0f);
-    return f;
+    /* A_i: sign -1 for the first arm of a pair, +1 for the second.  C_i:
+     * arm 2k+1 (i = 2k) leans towards the plate pair before its base pair,
+     * arm 2k+2 towards the one after, so C1 and C2 straddle +X_P at
+     * ±(60° - half-spacing angle). */
+    float base_half = asinf(0.5f * g->base_pair_spacing_mm / g->base_radius_mm);
+    float plate_off =
+        PI_F / 3.0f - asinf(0.5f * g->plate_pair_spacing_mm / g->plate_radius_mm);
+    for (int i = 0; i < N; i++) {
+        float ab = pair_azimuth(i / 2) + ((i & 1) ? base_half : -base_half);
+        float ap = pair_azimuth(i / 2) + ((i & 1) ? plate_off : -plate_off);
+        float aw = g->arm_azimuth_rad[i];
+        f[i].a = hx_vec3_make(g->base_radius_mm * cosf(ab), g->base_radius_mm * sinf(ab), 0.0f);
+        f[i].w = hx_vec3_make(cosf(aw), sinf(aw), 0.0f);
+        f[i].u = hx_vec3_make(f[i].w.y, -f[i].w.x, 0.0f);
+        f[i].c = hx_vec3_make(g->plate_radius_mm * cosf(ap), g->plate_radius_mm * sinf(ap), 0.0f);
+    }
 }
 
 /* Arm direction a(θ) = cos θ w + sin θ z and its derivative n(θ) = u × a. */
@@ -118,16 +110,27 @@ int hx_kin_check_geometry(const hx_kin_geometry *g)
     return HX_OK;
 }
 
-/* Solve A x = b (6x6) by Gaussian elimination with partial pivoting; a and
- * b are destroyed.  HX_EDEGENERATE when a pivot falls below 1e-6 of the
- * largest entry (condition number beyond ~1e6: the answer would be noise
- * in float). */
-static int lu_solve(float a[N][N], float b[N], float x[N])
+/* A 6x6 matrix factored in place as P A = L U by Gaussian elimination with
+ * partial pivoting: U on and above the diagonal, the multipliers of L
+ * below it, and the row swapped with row k at step k in perm[k].  Factored
+ * once, it solves for any number of right-hand sides. */
+typedef struct lu6 {
+    float a[N][N];
+    int perm[N];
+} lu6;
+
+/* HX_EDEGENERATE when a pivot falls below 1e-6 of the largest entry
+ * (condition number beyond ~1e6: the answer would be noise in float). */
+static int lu_factor(lu6 *lu)
 {
+    float (*a)[N] = lu->a;
     float scale = 0.0f;
     for (int r = 0; r < N; r++)
-        for (int c = 0; c < N; c++)
-            scale = fmaxf(scale, fabsf(a[r][c]));
+        for (int c = 0; c < N; c++) {
+            float v = fabsf(a[r][c]);
+            if (v > scale)  /* fmaxf's result, NaN skipped alike, without a call */
+                scale = v;
+        }
     if (!(scale > 0.0f) || !isfinite(scale))
         return HX_EDEGENERATE;
     for (int k = 0; k < N; k++) {
@@ -142,22 +145,37 @@ static int lu_solve(float a[N][N], float b[N], float x[N])
         }
         if (!(colmax > 1e-6f * scale))
             return HX_EDEGENERATE;
+        lu->perm[k] = p;
         if (p != k) {
             for (int c = 0; c < N; c++) {
                 float t = a[k][c];
                 a[k][c] = a[p][c];
                 a[p][c] = t;
             }
-            float t = b[k];
-            b[k] = b[p];
-            b[p] = t;
         }
         for (int r = k + 1; r < N; r++) {
             float m = a[r][k] / a[k][k];
-            for (int c = k; c < N; c++)
+            for (int c = k + 1; c < N; c++)
                 a[r][c] -= m * a[k][c];
-            b[r] -= m * b[k];
+            a[r][k] = m;
         }
+    }
+    return HX_OK;
+}
+
+/* x = A⁻¹ b from the factors, for b already in the factors' row order
+ * (P b); b is destroyed.  b[0..first-1] must be zero: the forward pass
+ * would only subtract zeros there.  HX_EDEGENERATE on a non-finite x. */
+static int lu_substitute(const lu6 *lu, float b[N], float x[N], int first)
+{
+    const float (*a)[N] = lu->a;
+    /* row by row, the same subtractions in the same order as column by
+     * column, with the sum kept in a register */
+    for (int r = first + 1; r < N; r++) {
+        float s = b[r];
+        for (int k = first; k < r; k++)
+            s -= a[r][k] * b[k];
+        b[r] = s;
     }
     for (int k = N - 1; k >= 0; k--) {
         float s = b[k];
@@ -170,22 +188,42 @@ static int lu_solve(float a[N][N], float b[N], float x[N])
     return HX_OK;
 }
 
-/* inv = A⁻¹ column by column (a is not changed); HX_EDEGENERATE when A is
- * singular to float. */
+/* Solve A x = b once; lu->a is A on entry, b is destroyed. */
+static int lu_solve(lu6 *lu, float b[N], float x[N])
+{
+    int rc = lu_factor(lu);
+    if (rc != HX_OK)
+        return rc;
+    /* the swaps in order: L is stored in the final row order */
+    for (int k = 0; k < N; k++) {
+        int p = lu->perm[k];
+        float t = b[k];
+        b[k] = b[p];
+        b[p] = t;
+    }
+    return lu_substitute(lu, b, x, 0);
+}
+
+/* inv = A⁻¹ column by column from one factorisation (a is not changed);
+ * HX_EDEGENERATE when A is singular to float. */
 static int mat6_inverse(float a[N][N], float inv[N][N])
 {
-    for (int col = 0; col < N; col++) {
-        float w[N][N], e[N], x[N];
-        memcpy(w, a, sizeof w);
-        for (int r = 0; r < N; r++)
-            e[r] = r == col ? 1.0f : 0.0f;
-        int rc = lu_solve(w, e, x);
-        if (rc != HX_OK)
-            return rc;
-        for (int r = 0; r < N; r++)
-            inv[r][col] = x[r];
+    lu6 lu;
+    memcpy(lu.a, a, sizeof lu.a);
+    int rc = lu_factor(&lu);
+    for (int col = 0; col < N && rc == HX_OK; col++) {
+        /* P e_col: follow the 1 through the swaps */
+        int one = col;
+        for (int k = 0; k < N; k++)
+            one = one == k ? lu.perm[k] : one == lu.perm[k] ? k : one;
+        float e[N] = {0.0f}, x[N];
+        e[one] = 1.0f;
+        rc = lu_substitute(&lu, e, x, one);
+        if (rc == HX_OK)
+            for (int r = 0; r < N; r++)
+                inv[r][col] = x[r];
     }
-    return HX_OK;
+    return rc;
 }
 
 static float mat6_norm1(float a[N][N])
@@ -210,8 +248,10 @@ typedef struct arm_state {
     hx_vec3 tip_vel;   /* dB/dθ, mm/rad */
 } arm_state;
 
+/* cones: whether to work out the rod's angles to its sockets (left 0
+ * otherwise, so that the cone check passes). */
 static void solve_arm(const hx_kin_geometry *g, const arm_fixed *f, const hx_mat3 *R,
-                      hx_vec3 p, int i, arm_state *s)
+                      hx_vec3 p, int i, bool cones, arm_state *s)
 {
     memset(s, 0, sizeof *s);
     s->rc = hx_mat3_mul_vec(R, f->c);
@@ -253,14 +293,18 @@ static void solve_arm(const hx_kin_geometry *g, const arm_fixed *f, const hx_mat
     s->d.transmission = fabsf(hx_vec3_dot(s->rod_unit, an));
 
     s->d.limit_margin_rad = fminf(th - g->theta_min_rad[i], g->theta_max_rad[i] - th);
-    hx_vec3 sp = hx_mat3_mul_vec(R, g->plate_socket_dir[i]);
-    hx_vec3 sa = g->arm_socket_dir[i];
-    hx_vec3 sa_o = hx_vec3_add(hx_vec3_add(hx_vec3_scale(ad, sa.x), hx_vec3_scale(an, sa.y)),
-                               hx_vec3_scale(f->u, sa.z));
-    s->d.cone_plate_rad = unit_angle(s->rod_unit, hx_vec3_scale(sp, 1.0f / hx_vec3_norm(sp)));
-    s->d.cone_arm_rad = unit_angle(s->rod_unit, hx_vec3_scale(sa_o, 1.0f / hx_vec3_norm(sa_o)));
-    s->d.cone_margin_rad =
-        g->rod_cone_max_rad - fmaxf(s->d.cone_plate_rad, s->d.cone_arm_rad);
+    if (cones) {
+        hx_vec3 sp = hx_mat3_mul_vec(R, g->plate_socket_dir[i]);
+        hx_vec3 sa = g->arm_socket_dir[i];
+        hx_vec3 sa_o = hx_vec3_add(hx_vec3_add(hx_vec3_scale(ad, sa.x), hx_vec3_scale(an, sa.y)),
+                                   hx_vec3_scale(f->u, sa.z));
+        s->d.cone_plate_rad =
+            unit_angle(s->rod_unit, hx_vec3_scale(sp, 1.0f / hx_vec3_norm(sp)));
+        s->d.cone_arm_rad =
+            unit_angle(s->rod_unit, hx_vec3_scale(sa_o, 1.0f / hx_vec3_norm(sa_o)));
+        s->d.cone_margin_rad =
+            g->rod_cone_max_rad - fmaxf(s->d.cone_plate_rad, s->d.cone_arm_rad);
+    }
     if (s->d.limit_margin_rad < 0.0f)
         s->d.reason = HX_KIN_JOINT_LIMIT;
     else if (s->d.cone_margin_rad < 0.0f)
@@ -288,15 +332,14 @@ static int inverse_jacobian(const arm_state st[N], float jinv[N][N])
     return HX_OK;
 }
 
-/* 1 / (‖S‖₁ ‖S⁻¹‖₁) of the rod line matrix, rows [r̂ᵀ, (ρ × r̂)ᵀ / R_p]
- * (R_p the plate radius, so both halves are unitless and of order 1).  J⁻¹
- * is this matrix with row i divided by r̂·n (and columns 3-5 by R_p); its
- * own condition number would not see the six arms stretching together,
- * which scales every row alike, so the serial side is left to the
- * transmissions. */
-static float inverse_condition(const hx_kin_geometry *g, const arm_state st[N])
+/* The rod line matrix S, rows [r̂ᵀ, (ρ × r̂)ᵀ / R_p] (R_p the plate radius,
+ * so both halves are unitless and of order 1), and S⁻¹.  J⁻¹ is S with row
+ * i divided by r̂·n and columns 3-5 multiplied by R_p, so one factorisation
+ * of S gives both the conditioning and J.  HX_EDEGENERATE when S is
+ * singular to float. */
+static int line_matrix(const hx_kin_geometry *g, const arm_state st[N], float s[N][N],
+                       float si[N][N])
 {
-    float s[N][N], si[N][N];
     for (int r = 0; r < N; r++) {
         hx_vec3 m = hx_vec3_scale(hx_vec3_cross(st[r].rc, st[r].rod_unit),
                                   1.0f / g->plate_radius_mm);
@@ -307,16 +350,40 @@ static float inverse_condition(const hx_kin_geometry *g, const arm_state st[N])
         s[r][4] = m.y;
         s[r][5] = m.z;
     }
-    if (mat6_inverse(s, si) != HX_OK)
-        return 0.0f;
+    return mat6_inverse(s, si);
+}
+
+/* 1 / (‖S‖₁ ‖S⁻¹‖₁).  J⁻¹'s own condition number would not see the six
+ * arms stretching together, which scales every row alike, so the serial
+ * side is left to the transmissions. */
+static float inverse_condition(float s[N][N], float si[N][N])
+{
     float k = mat6_norm1(s) * mat6_norm1(si);
     return isfinite(k) && k > 0.0f ? 1.0f / k : 0.0f;
 }
 
-/* Checks the geometry and the pose, then solves every arm. */
-static int solve_all(const hx_kin_geometry *g, const hx_pose *pose, arm_state st[N],
-                     hx_kin_diag *diag)
+/* J = (J⁻¹)⁻¹ from S⁻¹, in place: column i times r̂_i·n_i, rows 3-5 over
+ * R_p.  HX_EDEGENERATE at a serial singularity (some r̂_i·n_i = 0). */
+static int jacobian_from_line(const hx_kin_geometry *g, const arm_state st[N],
+                              float si_to_jac[N][N])
 {
+    for (int c = 0; c < N; c++) {
+        float den = hx_vec3_dot(st[c].rod_unit, st[c].tip_vel);
+        if (!(fabsf(den) > 0.0f))
+            return HX_EDEGENERATE;
+        float rot = den / g->plate_radius_mm;
+        for (int r = 0; r < N; r++)
+            si_to_jac[r][c] *= r < 3 ? den : rot;
+    }
+    return HX_OK;
+}
+
+/* Checks the geometry and the pose, then solves every arm; *all_solved
+ * says whether every arm has a solution. */
+static int solve_all(const hx_kin_geometry *g, const hx_pose *pose, arm_state st[N],
+                     hx_kin_diag *diag, bool *all_solved)
+{
+    *all_solved = false;
     int rc = hx_kin_check_geometry(g);
     if (rc != HX_OK)
         return rc;
@@ -324,18 +391,23 @@ static int solve_all(const hx_kin_geometry *g, const hx_pose *pose, arm_state st
         return HX_ENONFINITE;
     hx_mat3 R = hx_rot_from_zyx(pose->alpha_rad, pose->beta_rad, pose->gamma_rad);
     hx_vec3 p = hx_vec3_make(pose->x_mm, pose->y_mm, pose->z_mm);
-    int first = -1, all_solved = 1;
+    arm_fixed f[N];
+    arms_setup(g, f);
+    /* A cone of π admits every rod direction (no angle exceeds it): then the
+     * angles, two atan2f per arm, are only worth it to be reported. */
+    bool cones = diag != NULL || g->rod_cone_max_rad < PI_F;
+    int first = -1;
+    bool solved = true;
     unsigned failed = 0;
     for (int i = 0; i < N; i++) {
-        arm_fixed f = arm_setup(g, i);
-        solve_arm(g, &f, &R, p, i, &st[i]);
+        solve_arm(g, &f[i], &R, p, i, cones, &st[i]);
         if (st[i].d.reason != HX_KIN_OK) {
             failed |= 1u << i;
             if (first < 0)
                 first = i;
         }
         if (st[i].d.reason == HX_KIN_NO_SOLUTION)
-            all_solved = 0;
+            solved = false;
         if (diag == NULL && first >= 0)
             return HX_EUNREACHABLE;
     }
@@ -351,12 +423,58 @@ static int solve_all(const hx_kin_geometry *g, const hx_pose *pose, arm_state st
                 st[i].d.transmission < diag->min_transmission)
                 diag->min_transmission = st[i].d.transmission;
         }
-        if (all_solved)
-            diag->inv_cond = inverse_condition(g, st);
-        else
+        if (!solved)
             diag->min_transmission = 0.0f;
     }
+    *all_solved = solved;
     return first >= 0 ? HX_EUNREACHABLE : HX_OK;
+}
+
+/* What hx_kin_inverse(), hx_kin_jacobian() and hx_kin_inverse_jacobian()
+ * give, from one pass over the arms; NULL outputs are skipped.  diag is
+ * filled whatever the result (its inv_cond whenever every arm has a
+ * solution), the others on HX_OK only. */
+static int inverse_and_jacobian(const hx_kin_geometry *g, const hx_pose *pose, float theta[N],
+                                hx_kin_diag *diag, float *inv_cond, float jac_inv[N][N],
+                                float jac[N][N])
+{
+    arm_state st[N];
+    bool all_solved;
+    int rc = solve_all(g, pose, st, diag, &all_solved);
+    bool diag_cond = diag != NULL && all_solved;
+    if (rc != HX_OK && !diag_cond)
+        return rc;
+    float s[N][N], si[N][N], cond = 0.0f;
+    int line_rc = HX_EDEGENERATE;
+    if (diag_cond || (rc == HX_OK && (inv_cond != NULL || jac != NULL))) {
+        line_rc = line_matrix(g, st, s, si);
+        if (line_rc == HX_OK)
+            cond = inverse_condition(s, si);
+    }
+    if (diag_cond)
+        diag->inv_cond = cond;
+    if (rc != HX_OK)
+        return rc;
+    float ji[N][N];
+    if (jac_inv != NULL) {
+        rc = inverse_jacobian(st, ji);
+        if (rc != HX_OK)
+            return rc;
+    }
+    if (jac != NULL) {
+        rc = line_rc != HX_OK ? line_rc : jacobian_from_line(g, st, si);
+        if (rc != HX_OK)
+            return rc;
+        memcpy(jac, si, sizeof si);
+    }
+    if (jac_inv != NULL)
+        memcpy(jac_inv, ji, sizeof ji);
+    if (inv_cond != NULL)
+        *inv_cond = cond;
+    if (theta != NULL)
+        for (int i = 0; i < N; i++)
+            theta[i] = st[i].d.theta_rad;
+    return HX_OK;
 }
 
 int hx_kin_inverse(const hx_kin_geometry *g, const hx_pose *pose, float theta_rad[HX_KIN_ARMS],
@@ -364,12 +482,7 @@ int hx_kin_inverse(const hx_kin_geometry *g, const hx_pose *pose, float theta_ra
 {
     if (g == NULL || pose == NULL || theta_rad == NULL)
         return HX_EINVAL;
-    arm_state st[N];
-    int rc = solve_all(g, pose, st, diag);
-    if (rc == HX_OK)
-        for (int i = 0; i < N; i++)
-            theta_rad[i] = st[i].d.theta_rad;
-    return rc;
+    return inverse_and_jacobian(g, pose, theta_rad, diag, NULL, NULL, NULL);
 }
 
 int hx_kin_jacobian(const hx_kin_geometry *g, const hx_pose *pose,
@@ -377,22 +490,17 @@ int hx_kin_jacobian(const hx_kin_geometry *g, const hx_pose *pose,
 {
     if (g == NULL || pose == NULL || (jac_inv == NULL && jac == NULL))
         return HX_EINVAL;
-    arm_state st[N];
-    int rc = solve_all(g, pose, st, NULL);
-    if (rc != HX_OK)
-        return rc;
-    float ji[N][N];
-    rc = inverse_jacobian(st, ji);
-    if (rc != HX_OK)
-        return rc;
-    if (jac != NULL) {
-        rc = mat6_inverse(ji, jac);
-        if (rc != HX_OK)
-            return rc;
-    }
-    if (jac_inv != NULL)
-        memcpy(jac_inv, ji, sizeof ji);
-    return HX_OK;
+    return inverse_and_jacobian(g, pose, NULL, NULL, NULL, jac_inv, jac);
+}
+
+int hx_kin_inverse_jacobian(const hx_kin_geometry *g, const hx_pose *pose,
+                            float theta_rad[HX_KIN_ARMS], float *inv_cond,
+                            float jac_inv[HX_KIN_ARMS][HX_KIN_ARMS],
+                            float jac[HX_KIN_ARMS][HX_KIN_ARMS])
+{
+    if (g == NULL || pose == NULL)
+        return HX_EINVAL;
+    return inverse_and_jacobian(g, pose, theta_rad, NULL, inv_cond, jac_inv, jac);
 }
 
 int hx_kin_torques(const hx_kin_geometry *g, const hx_pose *pose,
@@ -408,14 +516,15 @@ int hx_kin_torques(const hx_kin_geometry *g, const hx_pose *pose,
     if (rc != HX_OK)
         return rc;
     /* τ = Jᵀ w = (J⁻¹)⁻ᵀ w: solve (J⁻¹)ᵀ τ = w rather than invert. */
-    float a[N][N], b[N];
+    lu6 lu;
+    float b[N];
     for (int r = 0; r < N; r++) {
         b[r] = wrench[r];
         for (int c = 0; c < N; c++)
-            a[r][c] = ji[c][r];
+            lu.a[r][c] = ji[c][r];
     }
     float t[N];
-    rc = lu_solve(a, b, t);
+    rc = lu_solve(&lu, b, t);
     if (rc != HX_OK)
         return rc;
     memcpy(tau_nmm, t, sizeof t);
@@ -434,18 +543,20 @@ hx_kin_config hx_kin_default_config(void)
 
 /* Rod-length residuals φ_i = |C_i - B_i| - l of a pose q = (x, y, z, α, β,
  * γ) for the given arm angles, their θ equivalents φ_i / (r̂·dB/dθ) and the
- * analytic Jacobian dφ/dq.  Returns the largest |θ residual|, or +inf if
- * the placement is not finite. */
+ * analytic Jacobian dφ/dq, and R(q) (kept for the answer's Euler angles).
+ * Returns the largest |θ residual|, or +inf if the placement is not
+ * finite. */
 typedef struct fk_arm {
-    arm_fixed f;
+    hx_vec3 c;        /* C_i in {P} */
     hx_vec3 b;        /* B_i, fixed by θ_i */
     hx_vec3 tip_vel;  /* dB/dθ */
 } fk_arm;
 
 static float fk_eval(const hx_kin_geometry *g, const fk_arm arm[N], const float q[N],
-                     float phi[N], float jq[N][N])
+                     float phi[N], float jq[N][N], hx_mat3 *rot)
 {
     hx_mat3 R = hx_rot_from_zyx(q[3], q[4], q[5]);
+    *rot = R;
     /* ω = E(α, β) (α̇, β̇, γ̇) for R = Rz(α) Ry(β) Rx(γ): the columns are z,
      * Rz(α) y and Rz(α) Ry(β) x. */
     float ca = cosf(q[3]), sa = sinf(q[3]), cb = cosf(q[4]), sb = sinf(q[4]);
@@ -455,7 +566,7 @@ static float fk_eval(const hx_kin_geometry *g, const fk_arm arm[N], const float 
     hx_vec3 p = hx_vec3_make(q[0], q[1], q[2]);
     float worst = 0.0f;
     for (int i = 0; i < N; i++) {
-        hx_vec3 rc = hx_mat3_mul_vec(&R, arm[i].f.c);
+        hx_vec3 rc = hx_mat3_mul_vec(&R, arm[i].c);
         hx_vec3 r = hx_vec3_sub(hx_vec3_add(p, rc), arm[i].b);
         float rn = hx_vec3_norm(r);
         if (!isfinite(rn) || !(rn > 0.0f))
@@ -508,17 +619,20 @@ int hx_kin_forward(const hx_kin_geometry *g, const hx_kin_config *cfg,
         if (!isfinite(theta_rad[i]))
             return HX_ENONFINITE;
 
+    arm_fixed f[N];
+    arms_setup(g, f);
     fk_arm arm[N];
     for (int i = 0; i < N; i++) {
-        arm[i].f = arm_setup(g, i);
         float ct = cosf(theta_rad[i]), st = sinf(theta_rad[i]);
-        arm[i].b = hx_vec3_add(arm[i].f.a, hx_vec3_scale(arm_dir(&arm[i].f, ct, st), g->arm_mm));
-        arm[i].tip_vel = hx_vec3_scale(arm_normal(&arm[i].f, ct, st), g->arm_mm);
+        arm[i].c = f[i].c;
+        arm[i].b = hx_vec3_add(f[i].a, hx_vec3_scale(arm_dir(&f[i], ct, st), g->arm_mm));
+        arm[i].tip_vel = hx_vec3_scale(arm_normal(&f[i], ct, st), g->arm_mm);
     }
     float q[N] = {guess->x_mm,      guess->y_mm,     guess->z_mm,
                   guess->alpha_rad, guess->beta_rad, guess->gamma_rad};
     float phi[N], jq[N][N];
-    float res = fk_eval(g, arm, q, phi, jq);
+    hx_mat3 R;
+    float res = fk_eval(g, arm, q, phi, jq, &R);
     hx_kin_fk_result r = {0, res, INFINITY, INFINITY, false};
     rc = HX_ENOCONVERGE;
     if (isfinite(res)) {
@@ -526,9 +640,9 @@ int hx_kin_forward(const hx_kin_geometry *g, const hx_kin_config *cfg,
             float rhs[N], dq[N];
             for (int k = 0; k < N; k++)
                 rhs[k] = -phi[k];
-            float a[N][N];
-            memcpy(a, jq, sizeof a);
-            if (lu_solve(a, rhs, dq) != HX_OK) {
+            lu6 lu;
+            memcpy(lu.a, jq, sizeof lu.a);
+            if (lu_solve(&lu, rhs, dq) != HX_OK) {
                 rc = HX_EDEGENERATE;
                 break;
             }
@@ -543,13 +657,15 @@ int hx_kin_forward(const hx_kin_geometry *g, const hx_kin_config *cfg,
             int accepted = 0;
             for (int h = 0; h < 12 && !accepted; h++, t *= 0.5f) {
                 float qn[N], phin[N], jqn[N][N];
+                hx_mat3 Rn;
                 for (int k = 0; k < N; k++)
                     qn[k] = q[k] + t * dq[k];
-                float resn = fk_eval(g, arm, qn, phin, jqn);
+                float resn = fk_eval(g, arm, qn, phin, jqn, &Rn);
                 if (isfinite(resn) && (sumsq(phin) < cur || resn <= cfg->theta_tol_rad || small)) {
                     memcpy(q, qn, sizeof q);
                     memcpy(phi, phin, sizeof phi);
                     memcpy(jq, jqn, sizeof jq);
+                    R = Rn;
                     res = resn;
                     accepted = 1;
                 }
@@ -564,7 +680,6 @@ int hx_kin_forward(const hx_kin_geometry *g, const hx_kin_config *cfg,
             }
         }
     }
-    hx_mat3 R = hx_rot_from_zyx(q[3], q[4], q[5]);
     out->x_mm = q[0];
     out->y_mm = q[1];
     out->z_mm = q[2];
@@ -589,17 +704,18 @@ int hx_kin_center_sockets(hx_kin_geometry *g)
         return rc;
     hx_mat3 R = hx_rot_from_zyx(t.home.alpha_rad, t.home.beta_rad, t.home.gamma_rad);
     hx_vec3 p = hx_vec3_make(t.home.x_mm, t.home.y_mm, t.home.z_mm);
+    arm_fixed f[N];
+    arms_setup(&t, f);
     for (int i = 0; i < N; i++) {
-        arm_fixed f = arm_setup(&t, i);
         arm_state st;
-        solve_arm(&t, &f, &R, p, i, &st);
+        solve_arm(&t, &f[i], &R, p, i, false, &st);
         if (st.d.reason == HX_KIN_NO_SOLUTION)
             return HX_EUNREACHABLE;
         float ct = cosf(st.d.theta_rad), sn = sinf(st.d.theta_rad);
-        hx_vec3 ad = arm_dir(&f, ct, sn), an = arm_normal(&f, ct, sn), ru = st.rod_unit;
+        hx_vec3 ad = arm_dir(&f[i], ct, sn), an = arm_normal(&f[i], ct, sn), ru = st.rod_unit;
         t.plate_socket_dir[i] = hx_mat3_tmul_vec(&R, ru);
         t.arm_socket_dir[i] =
-            hx_vec3_make(hx_vec3_dot(ru, ad), hx_vec3_dot(ru, an), hx_vec3_dot(ru, f.u));
+            hx_vec3_make(hx_vec3_dot(ru, ad), hx_vec3_dot(ru, an), hx_vec3_dot(ru, f[i].u));
     }
     memcpy(g->plate_socket_dir, t.plate_socket_dir, sizeof g->plate_socket_dir);
     memcpy(g->arm_socket_dir, t.arm_socket_dir, sizeof g->arm_socket_dir);

@@ -529,12 +529,18 @@ static void conditioning_falls_at_parallel_singularity(void **state)
     assert_int_equal(hx_kin_inverse(&g, &p, th, &d), HX_OK);
     assert_true(d.inv_cond < 1e-3f);
     assert_true(d.min_transmission > 0.5f);
-    float ji[NA][NA], j[NA][NA];
+    float ji[NA][NA], j[NA][NA], ic;
     int rc = hx_kin_jacobian(&g, &p, ji, j);
+    assert_true(rc == HX_EDEGENERATE || rc == HX_OK);
+    assert_int_equal(hx_kin_inverse_jacobian(&g, &p, th, &ic, NULL, NULL), HX_OK);
+    assert_true(ic < 1e-3f);
+    rc = hx_kin_inverse_jacobian(&g, &p, th, &ic, NULL, j);
     assert_true(rc == HX_EDEGENERATE || rc == HX_OK);
     p.alpha_rad = (float)(0.5 * (lo + hi) - 20.0 * DEG);
     assert_int_equal(hx_kin_inverse(&g, &p, th, &d), HX_OK);
     assert_true(d.inv_cond > 0.03f);
+    assert_int_equal(hx_kin_inverse_jacobian(&g, &p, th, &ic, NULL, j), HX_OK);
+    assert_true(ic > 0.03f);
     assert_int_equal(hx_kin_inverse(&g, &g.home, th, &d), HX_OK);
     assert_true(d.inv_cond > 0.05f);
 }
@@ -681,8 +687,55 @@ static void ref_theta_moved(const hx_kin_geometry *g, const ref_geom *rg, const 
     }
 }
 
-/* J⁻¹ against central differences of the reference IK along each twist
- * component, in double (step 1e-3 mm / 1e-5 rad: truncation ~1e-9 relative). */
+/* The reference J⁻¹ at a pose: central differences of the reference IK
+ * along each twist component, in double (step 1e-3 mm / 1e-5 rad:
+ * truncation ~1e-9 relative). */
+static void ref_inverse_jacobian(const hx_kin_geometry *g, const ref_geom *rg,
+                                 const hx_pose *p, double fd[NA][NA])
+{
+    for (int c = 0; c < 6; c++) {
+        double h = c < 3 ? 1e-3 : 1e-5, dx[6] = {0, 0, 0, 0, 0, 0};
+        double tp[NA], tm[NA];
+        dx[c] = h;
+        ref_theta_moved(g, rg, p, dx, tp);
+        dx[c] = -h;
+        ref_theta_moved(g, rg, p, dx, tm);
+        for (int r = 0; r < NA; r++)
+            fd[r][c] = (tp[r] - tm[r]) / (2.0 * h);
+    }
+}
+
+/* lib's J⁻¹ against the reference, row by row relative to the row's
+ * translation and rotation halves. */
+static void assert_inverse_jacobian_near(float ji[NA][NA], double fd[NA][NA])
+{
+    for (int r = 0; r < NA; r++) {
+        double scale_t = 0.0, scale_r = 0.0;
+        for (int c = 0; c < 3; c++) {
+            scale_t = fmax(scale_t, fabs(fd[r][c]));
+            scale_r = fmax(scale_r, fabs(fd[r][c + 3]));
+        }
+        for (int c = 0; c < 6; c++)
+            hx_assert_near(ji[r][c], fd[r][c], 2e-5 * (c < 3 ? scale_t : scale_r));
+    }
+}
+
+/* J times an inverse Jacobian is the identity (mixed units: scaled by the
+ * plate radius between the translation and rotation halves). */
+static void assert_inverts(const hx_kin_geometry *g, float j[NA][NA], double inv[NA][NA])
+{
+    for (int r = 0; r < NA; r++)
+        for (int c = 0; c < NA; c++) {
+            double s = 0.0;
+            for (int k = 0; k < NA; k++)
+                s += (double)j[r][k] * inv[k][c];
+            double unit = (r < 3) == (c < 3) ? 1.0 : (r < 3 ? g->plate_radius_mm
+                                                              : 1.0 / g->plate_radius_mm);
+            hx_assert_near(s, r == c ? 1.0 : 0.0, 1e-4 * unit);
+        }
+}
+
+/* J⁻¹ against the reference, and J J⁻¹ = I. */
 static void jacobian_matches_finite_differences(void **state)
 {
     (void)state;
@@ -700,42 +753,122 @@ static void jacobian_matches_finite_differences(void **state)
             continue;
         assert_int_equal(hx_kin_jacobian(&g, &p, ji, j), HX_OK);
         double fd[NA][NA];
-        for (int c = 0; c < 6; c++) {
-            double h = c < 3 ? 1e-3 : 1e-5, dx[6] = {0, 0, 0, 0, 0, 0};
-            double tp[NA], tm[NA];
-            dx[c] = h;
-            ref_theta_moved(&g, &rg, &p, dx, tp);
-            dx[c] = -h;
-            ref_theta_moved(&g, &rg, &p, dx, tm);
-            for (int r = 0; r < NA; r++)
-                fd[r][c] = (tp[r] - tm[r]) / (2.0 * h);
-        }
-        for (int r = 0; r < NA; r++) {
-            double scale_t = 0.0, scale_r = 0.0;
-            for (int c = 0; c < 3; c++) {
-                scale_t = fmax(scale_t, fabs(fd[r][c]));
-                scale_r = fmax(scale_r, fabs(fd[r][c + 3]));
-            }
-            for (int c = 0; c < 6; c++)
-                hx_assert_near(ji[r][c], fd[r][c], 2e-5 * (c < 3 ? scale_t : scale_r));
-        }
-        /* J J⁻¹ = I. */
+        ref_inverse_jacobian(&g, &rg, &p, fd);
+        assert_inverse_jacobian_near(ji, fd);
+        double jid[NA][NA];
         for (int r = 0; r < NA; r++)
-            for (int c = 0; c < NA; c++) {
-                double s = 0.0;
-                for (int k = 0; k < NA; k++)
-                    s += (double)j[r][k] * ji[k][c];
-                /* mixed units: scale by the plate radius between halves */
-                double unit = (r < 3) == (c < 3) ? 1.0 : (r < 3 ? g.plate_radius_mm
-                                                                 : 1.0 / g.plate_radius_mm);
-                hx_assert_near(s, r == c ? 1.0 : 0.0, 1e-4 * unit);
-            }
+            for (int c = 0; c < NA; c++)
+                jid[r][c] = ji[r][c];
+        assert_inverts(&g, j, jid);
         done++;
     }
     float ji[NA][NA];
     hx_pose high = mkpose(0, 0, 1000.0, 0, 0, 0);
     assert_int_equal(hx_kin_jacobian(&g, &high, ji, NULL), HX_EUNREACHABLE);
     assert_int_equal(hx_kin_jacobian(&g, &g.home, NULL, NULL), HX_EINVAL);
+}
+
+/* The reference 1/κ₁ of the rod line matrix [r̂ᵀ, (ρ × r̂)ᵀ / R_p], in
+ * double: its inverse by Gauss-Jordan elimination with partial pivoting. */
+static double ref_inv_cond(const hx_kin_geometry *g, const ref_arm ra[NA], dvec t)
+{
+    double m[NA][2 * NA];
+    for (int i = 0; i < NA; i++) {
+        dvec mo = dcross(dsub(ra[i].c, t), ra[i].rod);
+        for (int k = 0; k < 3; k++) {
+            m[i][k] = ra[i].rod.v[k];
+            m[i][k + 3] = mo.v[k] / g->plate_radius_mm;
+        }
+        for (int k = 0; k < NA; k++)
+            m[i][NA + k] = i == k ? 1.0 : 0.0;
+    }
+    double norm[2] = {0.0, 0.0};
+    for (int c = 0; c < NA; c++) {
+        double s = 0.0;
+        for (int r = 0; r < NA; r++)
+            s += fabs(m[r][c]);
+        norm[0] = fmax(norm[0], s);
+    }
+    for (int p = 0; p < NA; p++) {
+        int piv = p;
+        for (int r = p + 1; r < NA; r++)
+            if (fabs(m[r][p]) > fabs(m[piv][p]))
+                piv = r;
+        for (int c = 0; c < 2 * NA; c++) {
+            double x = m[p][c];
+            m[p][c] = m[piv][c];
+            m[piv][c] = x;
+        }
+        double d = m[p][p];
+        for (int c = 0; c < 2 * NA; c++)
+            m[p][c] /= d;
+        for (int r = 0; r < NA; r++) {
+            if (r == p)
+                continue;
+            double f = m[r][p];
+            for (int c = 0; c < 2 * NA; c++)
+                m[r][c] -= f * m[p][c];
+        }
+    }
+    for (int c = 0; c < NA; c++) {
+        double s = 0.0;
+        for (int r = 0; r < NA; r++)
+            s += fabs(m[r][NA + c]);
+        norm[1] = fmax(norm[1], s);
+    }
+    return 1.0 / (norm[0] * norm[1]);
+}
+
+/* hx_kin_inverse_jacobian() against the references: θ against the
+ * reference IK, inv_cond against the reference 1/κ₁, J⁻¹ against central
+ * differences and J against their inverse (lib takes J from the rod line
+ * matrix and J⁻¹ from the rows, so the two are checked apart). */
+static void inverse_jacobian_in_one_pass(void **state)
+{
+    (void)state;
+    hx_kin_geometry g = hx_kin_default_geometry();
+    ref_geom rg = ref_setup(&g);
+    hx_prng rng;
+    hx_prng_seed(&rng, 13);
+    int done = 0, tries = 0;
+    while (done < 200) {
+        /* most of the box is reachable: a broken solver fails, never spins */
+        assert_true(++tries < 2000);
+        hx_pose p = random_pose(&rng, &g, 80.0, 50.0, 12.0 * DEG);
+        float th[NA], ic, ji[NA][NA], j[NA][NA];
+        if (hx_kin_inverse(&g, &p, th, NULL) != HX_OK)
+            continue;
+        memset(th, 0, sizeof th);
+        assert_int_equal(hx_kin_inverse_jacobian(&g, &p, th, &ic, ji, j), HX_OK);
+        dmat R;
+        dvec t;
+        pose_to_ref(&p, &R, &t);
+        ref_arm ra[NA];
+        ref_solve(&g, &rg, R, t, ra);
+        for (int i = 0; i < NA; i++)
+            hx_assert_near(th[i], ra[i].theta, 1e-5);
+        double ref_ic = ref_inv_cond(&g, ra, t);
+        hx_assert_near(ic, ref_ic, 1e-4 * ref_ic);
+        double fd[NA][NA];
+        ref_inverse_jacobian(&g, &rg, &p, fd);
+        assert_inverse_jacobian_near(ji, fd);
+        assert_inverts(&g, j, fd);
+        done++;
+    }
+
+    /* Nothing written unless HX_OK; every output optional. */
+    float th[NA] = {7, 7, 7, 7, 7, 7}, ic = 7.0f, j[NA][NA];
+    hx_pose high = mkpose(0, 0, 1000.0, 0, 0, 0);
+    assert_int_equal(hx_kin_inverse_jacobian(&g, &high, th, &ic, NULL, j), HX_EUNREACHABLE);
+    for (int i = 0; i < NA; i++)
+        hx_assert_near(th[i], 7.0, 0.0);
+    hx_assert_near(ic, 7.0, 0.0);
+    assert_int_equal(hx_kin_inverse_jacobian(&g, &g.home, NULL, NULL, NULL, NULL), HX_OK);
+    hx_pose nan_pose = g.home;
+    nan_pose.x_mm = NAN;
+    assert_int_equal(hx_kin_inverse_jacobian(&g, &nan_pose, th, &ic, NULL, NULL), HX_ENONFINITE);
+    assert_int_equal(hx_kin_inverse_jacobian(NULL, &g.home, th, &ic, NULL, NULL), HX_EINVAL);
+    assert_int_equal(hx_kin_inverse_jacobian(&g, NULL, th, &ic, NULL, NULL), HX_EINVAL);
 }
 
 /* τ = Jᵀ w by virtual work: for a small twist δx, the reference IK gives
@@ -885,6 +1018,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(forward_convergence_and_errors),
     cmocka_unit_test(forward_converges_quadratically),
     cmocka_unit_test(jacobian_matches_finite_differences),
+    cmocka_unit_test(inverse_jacobian_in_one_pass),
     cmocka_unit_test(torques_by_virtual_work),
     cmocka_unit_test(paper_trajectories_have_margin),
 };

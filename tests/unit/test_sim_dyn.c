@@ -205,6 +205,38 @@ static void viscous_friction_decays_exponentially(void **state)
     hx_dyn_destroy(d);
 }
 
+/* Below its breakaway torque a rotor stays put: dry friction holds it
+ * exactly, with no creep; above it, rotor and arm accelerate together at
+ * N (u - F_m) / I (the gear is stiff and without play here). */
+static void dry_friction_holds_a_rotor_below_breakaway(void **state)
+{
+    (void)state;
+    hx_dyn_config c = quiet_config();
+    c.gravity_mps2 = 0.0f;
+    c.plate_coupling = false;
+    c.motor_coulomb_nm = 0.004f;
+    hx_dyn *d = make(&c);
+    float start[NA] = {0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f};
+    assert_int_equal(hx_dyn_reset(d, start, NULL), HX_OK);
+    set_all(d, 0.75f * c.motor_coulomb_nm);
+    run(d, 0.5, 0.002f);
+    hx_dyn_state s;
+    hx_dyn_get_state(d, &s);
+    for (int i = 0; i < NA; i++) {
+        hx_assert_near(s.motor_rad[i], N_GEAR * 0.1f, 1e-6);
+        hx_assert_near(s.motor_rad_s[i], 0.0, 1e-6);
+        hx_assert_near(s.arm_rad[i], 0.1f, 1e-6);
+    }
+    const double u = 1.5 * c.motor_coulomb_nm, t = 0.1;
+    set_all(d, (float)u);
+    run(d, t, 0.002f);
+    double alpha = N_GEAR * (u - c.motor_coulomb_nm) / I_ARM_SIDE;  /* 16 rad/s² */
+    hx_dyn_get_state(d, &s);
+    for (int i = 0; i < NA; i++)
+        hx_assert_near(2.0 * (s.arm_rad[i] - 0.1f) / (t * t), alpha, 0.02 * alpha);
+    hx_dyn_destroy(d);
+}
+
 /* ---- backlash ---------------------------------------------------------- */
 
 static void backlash_is_a_dead_zone(void **state)
@@ -503,6 +535,61 @@ static void torque_on_one_arm_alone_stays_assembled_and_comes_to_rest(void **sta
     }
 }
 
+/* Moving (the 1 Hz sine of dyn.h under PID), every pose the model reports
+ * is the forward kinematics of its arm angles, as solved afresh from home:
+ * warm-starting each substep's solve from the last pose, moved on at its
+ * last rate, saves Newton iterations but must not move the answer beyond
+ * the solver's tolerances (1e-3 mm and 1e-5 rad, as in the kinematics'
+ * round trip). */
+static void plate_pose_is_the_forward_kinematics_of_the_arms(void **state)
+{
+    (void)state;
+    hx_dyn_config c = hx_dyn_default_config();
+    hx_dyn *d = make(&c);
+    hx_kin_config kc = hx_kin_default_config();
+    hx_pid pid[NA];
+    hx_pid_config pc = hx_pid_default_config();
+    pc.kp = 2.0f;
+    pc.kd_s = 0.02f;
+    pc.ki_per_s = 10.0f;
+    pc.output_min = -c.max_torque_nm;
+    pc.output_max = c.max_torque_nm;
+    for (int i = 0; i < NA; i++)
+        assert_int_equal(hx_pid_init(&pid[i], &pc), HX_OK);
+    double z_min = 1e9, z_max = -1e9;
+    for (int k = 0; k < 500; k++) {  /* 1 s at 500 Hz */
+        hx_pose ref = c.geometry.home;
+        double ph = 2.0 * M_PI * 0.002 * k;
+        ref.z_mm += (float)(10.0 * sin(ph));
+        ref.x_mm += (float)(5.0 * sin(ph));
+        float th_ref[NA], u[NA];
+        int32_t cnt[NA];
+        assert_int_equal(hx_kin_inverse(&c.geometry, &ref, th_ref, NULL), HX_OK);
+        hx_dyn_encoder_counts(d, cnt);
+        for (int i = 0; i < NA; i++)
+            assert_int_equal(hx_pid_step(&pid[i], th_ref[i], (float)(cnt[i] * LSB_RAD / N_GEAR),
+                                         0.0f, &u[i]),
+                             HX_OK);
+        assert_int_equal(hx_dyn_set_torque(d, u), HX_OK);
+        assert_int_equal(hx_dyn_step(d, 0.002f), HX_OK);
+        float th[NA];
+        hx_pose p, q;
+        hx_dyn_arm_angles(d, th);
+        assert_int_equal(hx_dyn_plate_pose(d, &p), HX_OK);
+        assert_int_equal(hx_kin_forward(&c.geometry, &kc, th, NULL, &q, NULL), HX_OK);
+        hx_assert_near(p.x_mm, q.x_mm, 1e-3);
+        hx_assert_near(p.y_mm, q.y_mm, 1e-3);
+        hx_assert_near(p.z_mm, q.z_mm, 1e-3);
+        hx_assert_near(p.alpha_rad, q.alpha_rad, 1e-5);
+        hx_assert_near(p.beta_rad, q.beta_rad, 1e-5);
+        hx_assert_near(p.gamma_rad, q.gamma_rad, 1e-5);
+        z_min = fmin(z_min, p.z_mm);
+        z_max = fmax(z_max, p.z_mm);
+    }
+    assert_true(z_max - z_min > 15.0);  /* it did move */
+    hx_dyn_destroy(d);
+}
+
 /* ---- encoder ----------------------------------------------------------- */
 
 static void encoder_counts_are_the_floor_of_the_motor_angle(void **state)
@@ -670,6 +757,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(saturation_clamps_the_torque),
     cmocka_unit_test(coulomb_friction_stops_the_arm_at_constant_deceleration),
     cmocka_unit_test(viscous_friction_decays_exponentially),
+    cmocka_unit_test(dry_friction_holds_a_rotor_below_breakaway),
     cmocka_unit_test(backlash_is_a_dead_zone),
     cmocka_unit_test(plate_weight_through_jt_matches_energy),
     cmocka_unit_test(holding_torque_keeps_the_arms_still),
@@ -677,6 +765,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(five_percent_off_the_holding_torque_drifts),
     cmocka_unit_test(a_push_on_one_arm_moves_the_others),
     cmocka_unit_test(torque_on_one_arm_alone_stays_assembled_and_comes_to_rest),
+    cmocka_unit_test(plate_pose_is_the_forward_kinematics_of_the_arms),
     cmocka_unit_test(encoder_counts_are_the_floor_of_the_motor_angle),
     cmocka_unit_test(pid_on_the_encoders_leaves_an_unseen_plate_error),
     cmocka_unit_test(same_seed_same_trace),

@@ -314,6 +314,28 @@ int hx_kin_jacobian(const hx_kin_geometry *g, const hx_pose *pose,
                     float jac[HX_KIN_ARMS][HX_KIN_ARMS]);
 
 /**
+ * @brief hx_kin_inverse(), hx_kin_diag::inv_cond and hx_kin_jacobian() of
+ *        one pose in one pass: the arms are solved once, and J comes from
+ *        the factorisation that gives inv_cond (for a loop that needs them
+ *        every step, such as the simulator's assembly check and plate
+ *        load).  Every output may be NULL and is written on HX_OK only.
+ * @param theta_rad receives θ_1..θ_6 as from hx_kin_inverse()
+ * @param inv_cond  receives hx_kin_diag::inv_cond
+ * @param jac_inv   receives J⁻¹ as from hx_kin_jacobian()
+ * @param jac       receives J as from hx_kin_jacobian()
+ * @retval HX_OK           the requested outputs written
+ * @retval HX_EINVAL       g or pose is NULL, or g is invalid
+ * @retval HX_ENONFINITE   the pose or g holds a NaN or infinite value
+ * @retval HX_EUNREACHABLE the pose fails hx_kin_inverse()
+ * @retval HX_EDEGENERATE  jac_inv or jac is wanted and the pose is singular
+ *                         to float precision
+ */
+int hx_kin_inverse_jacobian(const hx_kin_geometry *g, const hx_pose *pose,
+                            float theta_rad[HX_KIN_ARMS], float *inv_cond,
+                            float jac_inv[HX_KIN_ARMS][HX_KIN_ARMS],
+                            float jac[HX_KIN_ARMS][HX_KIN_ARMS]);
+
+/**
  * @brief Motor torques that make the plate exert a wrench: τ = Jᵀ w.
  * @param wrench  (f_x, f_y, f_z) in N at the plate origin, then
  *                (m_x, m_y, m_z) in N·mm about it, in {O}: the wrench the
