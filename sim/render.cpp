@@ -13,6 +13,7 @@
 #pragma clang diagnostic ignored "-Wc11-extensions"
 #endif
 #include <opencv2/core.hpp>
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 #if defined(__clang__)
 #pragma clang diagnostic pop
@@ -36,6 +37,7 @@ inline V3 add(V3 a, V3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
 inline V3 sub(V3 a, V3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
 inline V3 scl(V3 a, double s) { return {a.x * s, a.y * s, a.z * s}; }
 inline double dot(V3 a, V3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+inline V3 unit(V3 a) { return scl(a, 1.0 / std::sqrt(dot(a, a))); }
 inline V3 mul(const double R[9], V3 v)
 {
     return {R[0] * v.x + R[1] * v.y + R[2] * v.z, R[3] * v.x + R[4] * v.y + R[5] * v.z,
@@ -90,6 +92,83 @@ struct Albedo {
     float bgr[3];
 };
 
+// Marsaglia and Tsang's ziggurat (2000) with 128 layers, drawing on
+// cv::RNG, whose multiply-with-carry step is inline.  There is one normal per
+// pixel and channel: Box-Muller's log, sqrt and sincos took a quarter of a
+// frame, and hx_prng_u32() is a call into lib/, more than the ziggurat's
+// common case (one draw, a multiply and a compare) costs.  The low 7 bits of
+// a draw pick the layer and the other 25 are the signed abscissa, so no bit
+// serves twice (the original's layer index and value shared bits).
+struct Ziggurat {
+    static constexpr int kLayers = 128;
+    static constexpr double kR = 3.442619855899;      // where the tail starts
+    static constexpr double kV = 9.91256303526217e-3; // area of every layer
+    uint32_t k[kLayers]; // |abscissa| below this is under the curve at once
+    float w[kLayers];    // abscissa per unit of the 2^24-scaled integer
+    float f[kLayers];    // exp(-x^2 / 2) at the layer's outer edge
+
+    void make()
+    {
+        const double m1 = 16777216.0; // 2^24
+        double dn = kR, tn = kR;
+        const double q = kV / std::exp(-0.5 * dn * dn);
+        k[0] = static_cast<uint32_t>(dn / q * m1);
+        k[1] = 0;
+        w[0] = static_cast<float>(q / m1);
+        w[kLayers - 1] = static_cast<float>(dn / m1);
+        f[0] = 1.0f;
+        f[kLayers - 1] = static_cast<float>(std::exp(-0.5 * dn * dn));
+        for (int i = kLayers - 2; i >= 1; i--) {
+            dn = std::sqrt(-2.0 * std::log(kV / dn + std::exp(-0.5 * dn * dn)));
+            k[i + 1] = static_cast<uint32_t>(dn / tn * m1);
+            tn = dn;
+            f[i] = static_cast<float>(std::exp(-0.5 * dn * dn));
+            w[i] = static_cast<float>(dn / m1);
+        }
+    }
+    static double uniform_pos(cv::RNG &rng) { return (rng.next() + 1.0) * 0x1p-32; } // (0, 1]
+    float normal(cv::RNG &rng) const
+    {
+        for (;;) {
+            const uint32_t u = rng.next();
+            const int i = static_cast<int>(u & (kLayers - 1));
+            const int32_t a = static_cast<int32_t>(u >> 7) - (1 << 24); // [-2^24, 2^24)
+            const float x = static_cast<float>(a) * w[i];
+            if (static_cast<uint32_t>(std::abs(a)) < k[i])
+                return x;
+            if (i == 0) {
+                // beyond kR: Marsaglia's exact tail (1964)
+                double t, y;
+                do {
+                    t = -std::log(uniform_pos(rng)) / kR;
+                    y = -std::log(uniform_pos(rng));
+                } while (y + y < t * t);
+                return static_cast<float>(a < 0 ? -(kR + t) : kR + t);
+            }
+            // the wedge, a few draws in a hundred: float precision is plenty
+            if (f[i] + static_cast<float>(uniform_pos(rng)) * (f[i - 1] - f[i]) <
+                std::exp(-0.5f * x * x))
+                return x;
+        }
+    }
+    // n normals times sigma
+    void fill(cv::RNG &rng, float sigma, float *out, int n) const
+    {
+        for (int i = 0; i < n; i++)
+            out[i] = sigma * normal(rng);
+    }
+};
+
+// Pixels are traced per frame only in the tiles the plate or board may
+// cover; the rest show the empty table, rendered once by hx_render_create.
+constexpr int kTile = 16;
+
+// Every ray a tile's samples use lies within `half` of `axis`.
+struct TileCone {
+    V3 axis;     // unit
+    double half; // rad; kPi when the rays spread over 90 degrees or more (no bound)
+};
+
 // Region ids: equal ids at a pixel's corners and centre mean one sample is
 // enough there.
 enum : int {
@@ -109,6 +188,9 @@ struct Scene {
     V3 P, n;
     double shade = 1.0; // Lambert factor of the plate / board
     hx_render_board board;
+    // a sphere round everything the plate or board can show, {O}, mm
+    V3 bound_centre;
+    double bound_radius_mm = 0.0;
 };
 
 } // namespace
@@ -118,9 +200,14 @@ struct hx_render {
     hx_render_stereo rig;
     // per camera: ray directions in {O} at integer pixel coordinates -1..W, -1..H
     std::vector<V3> rays[2];
+    // per camera: the albedo of the empty table (BGR rows, no padding) and
+    // the ray cone of each tile, rows of ceil(W / kTile) tiles
+    std::vector<float> background[2];
+    std::vector<TileCone> tiles[2];
     Noise plate_fine, plate_coarse, table_fine, table_coarse;
     unsigned char tag[HX_MARKER_COUNT][kTagCells][kTagCells]; // 1 white
     Albedo marker_albedo[HX_MARKER_COUNT];
+    Ziggurat gauss;
 
     const V3 &ray_node(int side, int i, int j) const
     {
@@ -141,7 +228,14 @@ struct hx_render {
     }
 
     int plate_region(double qx, double qy, Albedo *out) const;
-    int trace(const Scene &s, V3 C, V3 d, Albedo *out) const;
+    int trace_object(const Scene &s, V3 C, V3 d, Albedo *out) const;
+    int trace_table(V3 C, V3 d, Albedo *out) const;
+    int trace(const Scene &s, V3 C, V3 d, Albedo *out) const
+    {
+        const int reg = trace_object(s, C, d, out);
+        return reg ? reg : trace_table(C, d, out);
+    }
+    void supersample(const Scene &s, int side, V3 C, int i, int j, float *bgr) const;
 };
 
 int hx_render::plate_region(double qx, double qy, Albedo *out) const
@@ -190,7 +284,8 @@ int hx_render::plate_region(double qx, double qy, Albedo *out) const
     return REG_PLATE;
 }
 
-int hx_render::trace(const Scene &s, V3 C, V3 d, Albedo *out) const
+// The plate or board where the ray meets it, else 0.
+int hx_render::trace_object(const Scene &s, V3 C, V3 d, Albedo *out) const
 {
     if (s.has_plate || s.has_board) {
         const double nd = dot(s.n, d);
@@ -228,6 +323,11 @@ int hx_render::trace(const Scene &s, V3 C, V3 d, Albedo *out) const
             }
         }
     }
+    return 0;
+}
+
+int hx_render::trace_table(V3 C, V3 d, Albedo *out) const
+{
     // the table, Z_O = 0
     if (d.z > -1e-12) {
         if (out)
@@ -254,6 +354,24 @@ int hx_render::trace(const Scene &s, V3 C, V3 d, Albedo *out) const
                  static_cast<float>(v * 0.95)}};
     }
     return REG_TABLE;
+}
+
+// The mean albedo of the supersample x supersample grid of pixel (i, j).
+void hx_render::supersample(const Scene &s, int side, V3 C, int i, int j, float *bgr) const
+{
+    const int S = cfg.supersample;
+    double acc[3] = {0.0, 0.0, 0.0};
+    for (int sy = 0; sy < S; sy++)
+        for (int sx = 0; sx < S; sx++) {
+            const double u = i - 0.5 + (sx + 0.5) / S;
+            const double v = j - 0.5 + (sy + 0.5) / S;
+            Albedo a;
+            trace(s, C, ray_at(side, u, v), &a);
+            for (int k = 0; k < 3; k++)
+                acc[k] += a.bgr[k];
+        }
+    for (int k = 0; k < 3; k++)
+        bgr[k] = static_cast<float>(acc[k] / (S * S));
 }
 
 namespace {
@@ -303,6 +421,72 @@ Lighting frame_lighting(const hx_render_config &cfg, uint64_t frame, int W, int 
     L.gx = cfg.gradient * std::cos(a) / diag;
     L.gy = cfg.gradient * std::sin(a) / diag;
     return L;
+}
+
+V3 camera_centre(const hx_render_camera &c)
+{
+    return {c.t_o_cam_mm[0], c.t_o_cam_mm[1], c.t_o_cam_mm[2]};
+}
+
+// A sample's ray interpolates the four ray nodes round it with non-negative
+// weights, so the rays of a tile lie in the convex cone of the nodes from
+// one before its first pixel to one after its last: a circular cone that
+// holds those nodes holds every ray of the tile.
+void make_tile_cones(hx_render &r, int side)
+{
+    const int W = r.rig.cam[side].width_px, H = r.rig.cam[side].height_px;
+    const int nx = (W + kTile - 1) / kTile, ny = (H + kTile - 1) / kTile;
+    r.tiles[side].resize(static_cast<size_t>(nx) * ny);
+    for (int ty = 0; ty < ny; ty++)
+        for (int tx = 0; tx < nx; tx++) {
+            const int i0 = tx * kTile - 1, i1 = std::min(W, (tx + 1) * kTile);
+            const int j0 = ty * kTile - 1, j1 = std::min(H, (ty + 1) * kTile);
+            V3 sum = {0.0, 0.0, 0.0};
+            for (int j = j0; j <= j1; j++)
+                for (int i = i0; i <= i1; i++)
+                    sum = add(sum, unit(r.ray_node(side, i, j)));
+            TileCone &t = r.tiles[side][static_cast<size_t>(ty) * nx + tx];
+            t.axis = unit(sum);
+            double cmin = 1.0;
+            for (int j = j0; j <= j1; j++)
+                for (int i = i0; i <= i1; i++)
+                    cmin = std::min(cmin, dot(t.axis, unit(r.ray_node(side, i, j))));
+            // a cone of half-angle 90 degrees or more is not convex: no bound then
+            t.half = cmin > 0.0 ? std::acos(cmin) : kPi;
+        }
+}
+
+// The albedo of the table alone, by the rule render_view shades a pixel
+// with: one sample where its four corners see the region its centre sees,
+// the supersample grid elsewhere.
+void render_background(hx_render &r, int side)
+{
+    const hx_render_camera &c = r.rig.cam[side];
+    const int W = c.width_px, H = c.height_px, S = r.cfg.supersample;
+    const V3 C = camera_centre(c);
+    const Scene empty{};
+    std::vector<int> corner(static_cast<size_t>(W + 1) * (H + 1));
+    r.background[side].resize(static_cast<size_t>(W) * H * 3);
+    cv::parallel_for_(cv::Range(0, H + 1), [&](const cv::Range &rows) {
+        for (int j = rows.start; j < rows.end; j++)
+            for (int i = 0; i <= W; i++)
+                corner[static_cast<size_t>(j) * (W + 1) + i] =
+                    r.trace_table(C, r.ray_at(side, i - 0.5, j - 0.5), nullptr);
+    });
+    cv::parallel_for_(cv::Range(0, H), [&](const cv::Range &rows) {
+        for (int j = rows.start; j < rows.end; j++)
+            for (int i = 0; i < W; i++) {
+                const int *c0 = &corner[static_cast<size_t>(j) * (W + 1) + i];
+                const int *c1 = c0 + (W + 1);
+                float *px = &r.background[side][(static_cast<size_t>(j) * W + i) * 3];
+                Albedo a;
+                const int rc = r.trace_table(C, r.ray_at(side, i, j), &a);
+                if (S > 1 && !(c0[0] == rc && c0[1] == rc && c1[0] == rc && c1[1] == rc))
+                    r.supersample(empty, side, C, i, j, px);
+                else
+                    std::memcpy(px, a.bgr, sizeof a.bgr);
+            }
+    });
 }
 
 } // namespace
@@ -502,6 +686,10 @@ int hx_render_create(const hx_render_config *cfg, const hx_render_stereo *rig, h
         r->plate_coarse.make(&rng, 33, 5.0, -80.0);
         r->table_fine.make(&rng, 1001, 2.0, -1000.0);
         r->table_coarse.make(&rng, 101, 20.0, -1000.0);
+        for (int side = 0; side < 2; side++) {
+            make_tile_cones(*r, side);
+            render_background(*r, side);
+        }
     } catch (const std::bad_alloc &) {
         delete r;
         return HX_ENOSPC;
@@ -514,6 +702,7 @@ int hx_render_create(const hx_render_config *cfg, const hx_render_stereo *rig, h
         {{0.22f, 0.68f, 0.16f}}, // green
     };
     std::memcpy(r->marker_albedo, colours, sizeof colours);
+    r->gauss.make();
 
     std::memset(r->tag, 1, sizeof r->tag);
     if (cfg->style == HX_RENDER_APRILTAGS) {
@@ -559,83 +748,159 @@ size_t hx_render_image_size(const hx_render *r, int side)
 
 namespace {
 
+// The albedo of the pixels of one tile, [i0, i1) x [j0, j1), where the
+// plate or board may show.  A pixel is shaded by the rule of
+// render_background on the whole scene; where neither its centre nor (when
+// supersampling) a corner sees the plate or board, that rule gives the
+// background's value, which img already holds.
+void shade_tile(const hx_render *r, const Scene &s, int side, int i0, int i1, int j0, int j1,
+                cv::Mat &img)
+{
+    const V3 C = camera_centre(r->rig.cam[side]);
+    const int S = r->cfg.supersample;
+    const int cw = i1 - i0 + 1;
+    int corner[(kTile + 1) * (kTile + 1)]; // plate or board region at the pixel corners, or 0
+    for (int j = j0; j <= j1; j++)
+        for (int i = i0; i <= i1; i++)
+            corner[(j - j0) * cw + (i - i0)] =
+                r->trace_object(s, C, r->ray_at(side, i - 0.5, j - 0.5), nullptr);
+    for (int j = j0; j < j1; j++) {
+        float *row = img.ptr<float>(j);
+        for (int i = i0; i < i1; i++) {
+            const int *c0 = &corner[(j - j0) * cw + (i - i0)], *c1 = c0 + cw;
+            Albedo a;
+            // at a pixel centre ray_at() returns the node itself
+            const int rc = r->trace_object(s, C, r->ray_node(side, i, j), &a);
+            // object ids never equal table ids: a corner on the object and the
+            // centre on the table (or the reverse) means an edge in the pixel
+            const bool uniform = rc ? c0[0] == rc && c0[1] == rc && c1[0] == rc && c1[1] == rc
+                                    : !(c0[0] | c0[1] | c1[0] | c1[1]);
+            if (S > 1 && !uniform)
+                r->supersample(s, side, C, i, j, &row[3 * i]);
+            else if (rc)
+                std::memcpy(&row[3 * i], a.bgr, sizeof a.bgr);
+        }
+    }
+}
+
 // Albedo image of one camera, then lighting, blur and noise into out.
 void render_view(const hx_render *r, const Scene &s, int side, uint64_t frame, uint8_t *out)
 {
     const hx_render_camera &c = r->rig.cam[side];
     const hx_render_config &cfg = r->cfg;
     const int W = c.width_px, H = c.height_px;
-    const V3 C = {c.t_o_cam_mm[0], c.t_o_cam_mm[1], c.t_o_cam_mm[2]};
+    const int nx = (W + kTile - 1) / kTile, ny = (H + kTile - 1) / kTile;
 
-    // regions at the pixel corners (i - 0.5, j - 0.5)
-    std::vector<int> corner(static_cast<size_t>(W + 1) * (H + 1));
-    cv::parallel_for_(cv::Range(0, H + 1), [&](const cv::Range &rows) {
-        for (int j = rows.start; j < rows.end; j++)
-            for (int i = 0; i <= W; i++)
-                corner[static_cast<size_t>(j) * (W + 1) + i] =
-                    r->trace(s, C, r->ray_at(side, i - 0.5, j - 0.5), nullptr);
-    });
-
-    cv::Mat img(H, W, CV_32FC3);
-    const int S = cfg.supersample;
-    cv::parallel_for_(cv::Range(0, H), [&](const cv::Range &rows) {
-        for (int j = rows.start; j < rows.end; j++) {
-            float *row = img.ptr<float>(j);
-            for (int i = 0; i < W; i++) {
-                const int *c0 = &corner[static_cast<size_t>(j) * (W + 1) + i];
-                const int *c1 = c0 + (W + 1);
-                Albedo a;
-                const int rc = r->trace(s, C, r->ray_at(side, i, j), &a);
-                double acc[3] = {a.bgr[0], a.bgr[1], a.bgr[2]};
-                if (S > 1 && !(c0[0] == rc && c0[1] == rc && c1[0] == rc && c1[1] == rc)) {
-                    acc[0] = acc[1] = acc[2] = 0.0;
-                    for (int sy = 0; sy < S; sy++)
-                        for (int sx = 0; sx < S; sx++) {
-                            const double u = i - 0.5 + (sx + 0.5) / S;
-                            const double v = j - 0.5 + (sy + 0.5) / S;
-                            r->trace(s, C, r->ray_at(side, u, v), &a);
-                            for (int k = 0; k < 3; k++)
-                                acc[k] += a.bgr[k];
-                        }
-                    for (double &x : acc)
-                        x /= S * S;
-                }
-                for (int k = 0; k < 3; k++)
-                    row[3 * i + k] = static_cast<float>(acc[k]);
-            }
-        }
-    });
+    // a tile is traced when its ray cone meets the sphere round the object:
+    // the angle between the cone's axis and the sphere's centre is at most the
+    // cone's half-angle plus the sphere's angular radius
+    const V3 to = sub(s.bound_centre, camera_centre(c));
+    const double dist = std::sqrt(dot(to, to));
+    const bool inside = !(dist > s.bound_radius_mm);
+    const double reach = inside ? kPi : std::asin(s.bound_radius_mm / dist) + 1e-9; // + rounding
+    auto meets = [&](const TileCone &t) {
+        return inside ||
+               std::acos(std::min(1.0, std::max(-1.0, dot(t.axis, to) / dist))) <= t.half + reach;
+    };
 
     // lighting: the same for both cameras of a frame (it is the scene's)
     const Lighting L = frame_lighting(cfg, frame, W, H);
-    for (int j = 0; j < H; j++) {
-        float *row = img.ptr<float>(j);
-        for (int i = 0; i < W; i++) {
-            const double g =
-                255.0 * L.gain * (1.0 + L.gx * (i - 0.5 * (W - 1)) + L.gy * (j - 0.5 * (H - 1)));
-            for (int k = 0; k < 3; k++)
-                row[3 * i + k] = static_cast<float>(row[3 * i + k] * g + L.offset);
+    const float gain = static_cast<float>(255.0 * L.gain), offset = static_cast<float>(L.offset);
+    // the gradient's share of the gain along a row, once per channel value
+    std::vector<float> gain_x(static_cast<size_t>(3) * W);
+    for (int i = 0; i < W; i++)
+        for (int k = 0; k < 3; k++)
+            gain_x[3 * i + k] = gain * static_cast<float>(L.gx * (i - 0.5 * (W - 1)));
+    // pixels [i0, i1) of a row whose gain is gain_j at the centre column,
+    // albedo in src, lit into dst (src may be dst); OpenCV's intrinsics since
+    // gcc -O2 leaves this loop scalar
+    auto light = [&](const float *src, float *dst, int i0, int i1, float gain_j) {
+        const float *gx = gain_x.data();
+        int k = 3 * i0;
+#if CV_SIMD
+        const cv::v_float32 vg = cv::vx_setall_f32(gain_j), vo = cv::vx_setall_f32(offset);
+        for (; k + cv::v_float32::nlanes <= 3 * i1; k += cv::v_float32::nlanes)
+            cv::v_store(dst + k, cv::v_muladd(cv::vx_load(src + k), vg + cv::vx_load(gx + k), vo));
+#endif
+        for (; k < 3 * i1; k++)
+            dst[k] = src[k] * (gain_j + gx[k]) + offset;
+    };
+    const std::vector<float> &bg = r->background[side];
+    cv::Mat img(H, W, CV_32FC3);
+    cv::parallel_for_(cv::Range(0, ny), [&](const cv::Range &bands) {
+        std::vector<char> hit(static_cast<size_t>(nx));
+        for (int ty = bands.start; ty < bands.end; ty++) {
+            const int j0 = ty * kTile, j1 = std::min(H, j0 + kTile);
+            for (int tx = 0; tx < nx; tx++) {
+                hit[tx] = meets(r->tiles[side][static_cast<size_t>(ty) * nx + tx]);
+                if (!hit[tx])
+                    continue;
+                const int i0 = tx * kTile, i1 = std::min(W, i0 + kTile);
+                for (int j = j0; j < j1; j++)
+                    std::memcpy(img.ptr<float>(j) + 3 * i0,
+                                &bg[(static_cast<size_t>(j) * W + i0) * 3],
+                                sizeof(float) * 3 * (i1 - i0));
+                shade_tile(r, s, side, i0, i1, j0, j1, img);
+            }
+            // the other tiles are lit straight from the background
+            for (int j = j0; j < j1; j++) {
+                float *row = img.ptr<float>(j);
+                const float *bg_row = &bg[static_cast<size_t>(j) * W * 3];
+                const float gain_j = gain * static_cast<float>(1.0 + L.gy * (j - 0.5 * (H - 1)));
+                for (int tx = 0; tx < nx; tx++)
+                    light(hit[tx] ? row : bg_row, row, tx * kTile, std::min(W, (tx + 1) * kTile),
+                          gain_j);
+            }
         }
-    }
+    });
     if (cfg.blur_sigma_px > 0.0)
         cv::GaussianBlur(img, img, cv::Size(0, 0), cfg.blur_sigma_px, cfg.blur_sigma_px,
                          cv::BORDER_REFLECT);
 
-    hx_prng rng;
-    hx_prng_seed(&rng, cfg.seed * 0xD1B54A32D192ED03ull + 0x9E3779B97F4A7C15ull * (frame + 1) +
-                           0xBF58476D1CE4E5B9ull * static_cast<uint64_t>(side + 1));
-    const double sigma = cfg.noise_sigma_dn;
-    for (int j = 0; j < H; j++) {
-        const float *row = img.ptr<float>(j);
-        uint8_t *o = out + static_cast<size_t>(j) * W * 3;
-        for (int i = 0; i < 3 * W; i++) {
-            double v = row[i];
-            if (sigma > 0.0)
-                v += sigma * hx_prng_normal(&rng);
-            v = std::floor(v + 0.5);
-            o[i] = static_cast<uint8_t>(v < 0.0 ? 0.0 : (v > 255.0 ? 255.0 : v));
-        }
+    // one noise stream per row: the same bytes however the rows are shared out
+    const uint64_t stream = cfg.seed * 0xD1B54A32D192ED03ull + 0x9E3779B97F4A7C15ull * (frame + 1) +
+                            0xBF58476D1CE4E5B9ull * static_cast<uint64_t>(side + 1);
+    const float sigma = static_cast<float>(cfg.noise_sigma_dn);
+    cv::Mat bgr(H, W, CV_8UC3, out);
+    if (!(sigma > 0.0f)) {
+        img.convertTo(bgr, CV_8U);
+        return;
     }
+    cv::parallel_for_(cv::Range(0, H), [&](const cv::Range &rows) {
+        cv::Mat noise(1, W, CV_32FC3);
+        float *z = noise.ptr<float>();
+        for (int j = rows.start; j < rows.end; j++) {
+            // hx_prng scrambles the row's seed into cv::RNG's state
+            hx_prng seeder;
+            hx_prng_seed(&seeder, stream + 0x94D049BB133111EBull * static_cast<uint64_t>(j + 1));
+            const uint64_t hi = hx_prng_u32(&seeder);
+            cv::RNG rng((hi << 32) | hx_prng_u32(&seeder));
+            r->gauss.fill(rng, sigma, z, 3 * W);
+            // rounded to nearest and saturated to 0..255 by OpenCV's SIMD code
+            cv::Mat o = bgr.row(j);
+            cv::add(img.row(j), noise, o, cv::noArray(), CV_8U);
+        }
+    });
+}
+
+// Both views at once when both are asked for: two large tasks, where the
+// loops inside render_view() would share the threads at half a dozen
+// synchronisation points per view (OpenCV runs nested parallel loops
+// serially).
+void render_views(const hx_render *r, const Scene &s, uint64_t frame, uint8_t *left_bgr,
+                  uint8_t *right_bgr)
+{
+    uint8_t *out[2] = {left_bgr, right_bgr};
+    if (left_bgr && right_bgr) {
+        cv::parallel_for_(cv::Range(0, 2), [&](const cv::Range &sides) {
+            for (int side = sides.start; side < sides.end; side++)
+                render_view(r, s, side, frame, out[side]);
+        });
+        return;
+    }
+    for (int side = 0; side < 2; side++)
+        if (out[side])
+            render_view(r, s, side, frame, out[side]);
 }
 
 void set_frame(Scene &s, const hx_pose *pose, const hx_render_config &cfg)
@@ -666,6 +931,8 @@ int hx_render_pair(hx_render *r, const hx_pose *plate, uint64_t frame, uint8_t *
     Scene s;
     s.has_plate = true;
     set_frame(s, plate, r->cfg);
+    s.bound_centre = s.P;
+    s.bound_radius_mm = r->cfg.plate_radius_mm; // the hexagon's circumradius too
 
     if (truth != nullptr) {
         std::memset(truth, 0, sizeof *truth);
@@ -701,10 +968,7 @@ int hx_render_pair(hx_render *r, const hx_pose *plate, uint64_t frame, uint8_t *
         }
     }
     // markers not at z_P = 0 are drawn in the plate plane all the same
-    if (left_bgr)
-        render_view(r, s, HX_RENDER_LEFT, frame, left_bgr);
-    if (right_bgr)
-        render_view(r, s, HX_RENDER_RIGHT, frame, right_bgr);
+    render_views(r, s, frame, left_bgr, right_bgr);
     return HX_OK;
 }
 
@@ -724,6 +988,15 @@ int hx_render_board_pair(hx_render *r, const hx_render_board *board, const hx_po
     s.has_board = true;
     s.board = *board;
     set_frame(s, board_pose, r->cfg);
+    {
+        // the paper's rectangle, from (-margin - square, -margin - square)
+        // to (cols square + margin, rows square + margin)
+        const double lo = -board->margin_mm - board->square_mm;
+        const double hx = board->cols * board->square_mm + board->margin_mm;
+        const double hy = board->rows * board->square_mm + board->margin_mm;
+        s.bound_centre = add(s.P, mul(s.R, {0.5 * (lo + hx), 0.5 * (lo + hy), 0.0}));
+        s.bound_radius_mm = 0.5 * std::hypot(hx - lo, hy - lo);
+    }
 
     for (int side = 0; side < 2; side++) {
         const hx_render_camera &c = r->rig.cam[side];
@@ -748,10 +1021,7 @@ int hx_render_board_pair(hx_render *r, const hx_render_board *board, const hx_po
         if (visible)
             visible[side] = vis;
     }
-    if (left_bgr)
-        render_view(r, s, HX_RENDER_LEFT, frame, left_bgr);
-    if (right_bgr)
-        render_view(r, s, HX_RENDER_RIGHT, frame, right_bgr);
+    render_views(r, s, frame, left_bgr, right_bgr);
     return HX_OK;
 }
 

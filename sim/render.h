@@ -50,6 +50,16 @@
  * Gaussian sensor noise, rounded to 8 bits.  Textures depend on cfg.seed
  * only; lighting and noise on (cfg.seed, frame).  Same inputs, same bytes.
  *
+ * ## Speed
+ * hx_render_create() renders the empty table once per camera, by the same
+ * rule, and bounds the rays of each 16 x 16 tile of pixels by a cone.  A
+ * frame traces only the tiles whose cone meets the sphere round the plate
+ * (or board); the others take the stored table, which is what tracing them
+ * would give.  The noise comes from a ziggurat on one seeded stream per image
+ * row, so the bytes do not depend on how many threads render them; the two
+ * images of a pair are rendered side by side on OpenCV's threads
+ * (cv::setNumThreads() sets how many).
+ *
  * ## Perspective bias
  * The centroid of a projected disc is not the projection of its centre:
  * for a disc of radius r at depth Z tilted by θ the offset is about

@@ -16,3 +16,6 @@ sim/hexa-sim_LDLIBS = $(SIM_LDLIBS)
 # (sim/camera_sim.h).
 SIM_SRCS += sim/render.cpp sim/camera_sim.cpp
 SIM_SRCS += sim/truth.c
+# The simulated camera as a hal/camera.h driver (sim/camera_truth.h): the
+# truth's pose rendered per grab.
+SIM_SRCS += sim/camera_truth.c

@@ -47,3 +47,5 @@ UNIT_TESTS += vision_camera
 UNIT_TESTS += sim_render
 UNIT_TESTS += vision_pipeline
 UNIT_TESTS += sim_truth
+# The simulated camera driver (sim/camera_truth.h) on a truth object of its own.
+UNIT_TESTS += sim_camera_truth

@@ -213,6 +213,28 @@ static void same_seed_same_images(void **state)
     free(r2);
 }
 
+/* A pair renders its two views side by side, each view alone splits its
+ * rows over the threads: the bytes must not depend on which. */
+static void one_view_or_both_same_bytes(void **state)
+{
+    (void)state;
+    const hx_render_config cfg = hx_render_default_config();
+    const hx_render_stereo rig = hx_render_default_stereo();
+    hx_render *r;
+    assert_int_equal(hx_render_create(&cfg, &rig, &r), HX_OK);
+    const size_t n = hx_render_image_size(r, 0);
+    uint8_t *both[2] = {img_alloc(r), img_alloc(r)}, *one = img_alloc(r);
+    assert_int_equal(hx_render_pair(r, &test_poses[3], 9, both[0], both[1], NULL), HX_OK);
+    assert_int_equal(hx_render_pair(r, &test_poses[3], 9, one, NULL, NULL), HX_OK);
+    assert_int_equal(memcmp(one, both[0], n), 0);
+    assert_int_equal(hx_render_pair(r, &test_poses[3], 9, NULL, one, NULL), HX_OK);
+    assert_int_equal(memcmp(one, both[1], n), 0);
+    hx_render_destroy(r);
+    free(both[0]);
+    free(both[1]);
+    free(one);
+}
+
 static void projection_matches_opencv(void **state)
 {
     (void)state;
@@ -672,6 +694,86 @@ static void apriltags_detected_with_ids_and_corners(void **state)
     free(img);
 }
 
+/* The sensor noise: with the lighting jitter off, two frames of one pose
+ * differ by the noise alone, d = n1 - n2 + (q1 - q2) with n ~ N(0, s^2) per
+ * pixel and channel and q the rounding to 8 bits, uniform on (-1/2, 1/2)
+ * for s >> 1.  So d has mean 0, variance 2 s^2 + 1/6, the normal's
+ * kurtosis 3 and tail P(|d| > 3 sd) = 0.0027 (to 1e-5 here), and no
+ * correlation between neighbouring pixels, rows (each row has its own
+ * stream), channels or the two cameras. */
+static void sensor_noise_is_white_gaussian(void **state)
+{
+    (void)state;
+    hx_render_config cfg = hx_render_default_config();
+    cfg.gain_jitter = 0;
+    cfg.offset_jitter_dn = 0;
+    cfg.gradient = 0;
+    cfg.noise_sigma_dn = 6.0;
+    const hx_render_stereo rig = hx_render_default_stereo();
+    hx_render *r;
+    assert_int_equal(hx_render_create(&cfg, &rig, &r), HX_OK);
+    const int W = 640, H = 480;
+    uint8_t *a[2] = {img_alloc(r), img_alloc(r)}, *b[2] = {img_alloc(r), img_alloc(r)};
+    assert_int_equal(hx_render_pair(r, &test_poses[1], 11, a[0], a[1], NULL), HX_OK);
+    assert_int_equal(hx_render_pair(r, &test_poses[1], 12, b[0], b[1], NULL), HX_OK);
+    hx_render_destroy(r);
+    /* d at (side, row, byte of the row), NAN where either frame clipped */
+    float *d = malloc(sizeof(float) * 2 * H * 3 * W);
+    assert_non_null(d);
+    double s1 = 0, s2 = 0, s4 = 0;
+    long n = 0;
+    for (int side = 0; side < 2; side++)
+        for (size_t k = 0; k < (size_t)H * W * 3; k++) {
+            const int x = a[side][k], y = b[side][k];
+            float *dk = &d[(size_t)side * H * W * 3 + k];
+            *dk = (x == 0 || x == 255 || y == 0 || y == 255) ? NAN : (float)(x - y);
+            if (isnan(*dk))
+                continue;
+            s1 += *dk;
+            s2 += (double)*dk * *dk;
+            n++;
+        }
+    assert_true(n > 2 * H * W * 3 * 99L / 100); /* hardly anything clipped */
+    const double mean = s1 / n, var = s2 / n - mean * mean, sd = sqrt(var);
+    long tail = 0;
+    for (long k = 0; k < 2L * H * W * 3; k++)
+        if (!isnan(d[k])) {
+            const double z = d[k] - mean;
+            s4 += z * z * z * z;
+            tail += fabs(z) > 3 * sd;
+        }
+    const double kurt = s4 / n / (var * var), p_tail = (double)tail / n;
+    /* correlation of d with d shifted by offs[c] values */
+    double corr[4];
+    /* the next pixel, channel, row; the other camera */
+    const size_t offs[4] = {3, 1, (size_t)3 * W, (size_t)H * W * 3};
+    for (int c = 0; c < 4; c++) {
+        double sxy = 0;
+        long m = 0;
+        for (size_t k = 0; k + offs[c] < (size_t)2 * H * W * 3; k++)
+            if (!isnan(d[k]) && !isnan(d[k + offs[c]])) {
+                sxy += (d[k] - mean) * (d[k + offs[c]] - mean);
+                m++;
+            }
+        corr[c] = sxy / m / var;
+    }
+    print_message("noise: d mean %.4f, var %.3f (%.3f), kurtosis %.4f, P(|d| > 3 sd) %.5f; "
+                  "correlations pixel %.4f channel %.4f row %.4f camera %.4f\n",
+                  mean, var, 2 * 36.0 + 1.0 / 6, kurt, p_tail, corr[0], corr[1], corr[2], corr[3]);
+    /* standard errors: mean 0.006, var 0.08, kurtosis 0.004, tail 4e-5, corr 0.001 */
+    hx_assert_near(mean, 0, 0.03);
+    hx_assert_near(var, 2 * 36.0 + 1.0 / 6, 0.5);
+    hx_assert_near(kurt, 3, 0.02);
+    hx_assert_near(p_tail, 0.0027, 0.0003);
+    for (int c = 0; c < 4; c++)
+        hx_assert_near(corr[c], 0, 0.006);
+    free(d);
+    for (int k = 0; k < 2; k++) {
+        free(a[k]);
+        free(b[k]);
+    }
+}
+
 static void bad_arguments_rejected(void **state)
 {
     (void)state;
@@ -698,6 +800,7 @@ static void bad_arguments_rejected(void **state)
 
 static const struct CMUnitTest tests[] = {
     cmocka_unit_test(same_seed_same_images),
+    cmocka_unit_test(one_view_or_both_same_bytes),
     cmocka_unit_test(projection_matches_opencv),
     cmocka_unit_test(default_rig_geometry),
     cmocka_unit_test(disc_centroids_near_projection),
@@ -705,6 +808,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(calibration_offsets_as_configured),
     cmocka_unit_test(checkerboard_found_at_projection),
     cmocka_unit_test(apriltags_detected_with_ids_and_corners),
+    cmocka_unit_test(sensor_noise_is_white_gaussian),
     cmocka_unit_test(bad_arguments_rejected),
 };
 
