@@ -4,13 +4,13 @@
 #include "hexavis/status.h"
 
 #include <math.h>
-#include <stdbool.h>
 #include <string.h>
 
 /*
  * Speed.  Nearly all the time of a run goes into the swarm term Jcc, which
- * a direct evaluation makes O(S M) plus 2 S expf per cost evaluation.  Three
- * things make it cheap without changing what is computed:
+ * a direct evaluation makes O(S M) plus 2 S expf per cost evaluation, and
+ * into the bookkeeping around ~17,000 cost calls.  These make it cheap
+ * without changing what is computed:
  *
  * - Between a tumble and the end of its swim, bacterium i moves along one
  *   line θ_b + q s while all others stand still, so with e_n = θ_b - θ^n
@@ -29,15 +29,20 @@
  * - The positions are stored coordinate-major with S padded to LANES, and
  *   every loop over bacteria works on blocks of LANES with restrict-qualified
  *   pointers and an exp made of a polynomial, so compilers vectorise them at
- *   -O2 and the result does not depend on libm.  On x86-64 Linux the
- *   chemotaxis loop is also compiled for AVX2, picked at load time when the
- *   CPU has it (GNU target_clones; an AVX-512F clone measured slower, as the
- *   SSE-compiled cost and PRNG calls sit in the same loop).  Every clone does the
- *   same float operations in the same order (no FMA contraction: GCC does not
- *   contract in ISO C mode, clang is told below), so results do not depend
- *   on the CPU.
+ *   -O2 and the result does not depend on libm.  The moving point, its step,
+ *   C and the bounds are padded with zeros to DLANES, so that a move, a
+ *   tumble's scaling and the sums of squares are straight vector code too
+ *   (a zero coordinate never clamps and adds nothing).
+ * - Jcc of a trial point is computed before its cost, so that its chain of
+ *   exponentials proceeds beside the cost's.
+ * - On x86-64 Linux the chemotaxis loop is also compiled for AVX2, picked
+ *   at load time when the CPU has it (GNU target_clones; an AVX-512F clone
+ *   measured slower).  Every clone does the same float operations in the
+ *   same order (no FMA contraction: GCC does not contract in ISO C mode,
+ *   clang is told below), so results do not depend on the CPU.
  */
 #define LANES 16
+#define DLANES 8
 
 #if defined(__GNUC__) && defined(__x86_64__) && defined(__linux__)
 #define HOT_CLONES __attribute__((target_clones("avx2", "default")))
@@ -103,6 +108,7 @@ typedef struct bfo_state {
     void *ctx;
     hx_prng rng;
     int sp;             /* S rounded up to LANES */
+    int dp;             /* M rounded up to DLANES */
     float *pos;         /* coordinate-major positions: pos[m * sp + n] */
     float *pos_spare;   /* the other buffer, for reproduction */
     float *pair;        /* pair terms t(i, n) = pair[i * sp + n], see above */
@@ -110,19 +116,22 @@ typedef struct bfo_state {
     float *cost;        /* cached J of each bacterium */
     float *health;
     uint32_t *lane_valid; /* all ones for a bacterium, 0 for padding */
+    uint32_t *others;   /* all ones but for the bacterium being moved */
     float *a, *b;       /* see the comment at the top */
     float *terms;       /* pair terms of the last swarm() call */
     float *scratch;
     int32_t *order;
+    /* dp entries each; past M they stay 0, which move() leaves alone */
     float *theta;       /* the bacterium being moved, contiguous for cost_fn */
-    float *step;        /* s of the current tumble */
-    float *line_step;   /* s with the coordinates clamped since the base zeroed */
+    float *step;        /* s of the current tumble, 0 where a move clamped */
+    float *step_len;    /* C */
+    float *lower, *upper;
     float *best_theta;
     float best_cost;
     uint32_t evaluations;
 } bfo_state;
 
-static float evaluate(bfo_state *st, const float *theta)
+HOT_INLINE float evaluate(bfo_state *st, const float *theta)
 {
     float c = st->cost_fn(theta, st->ctx);
     st->evaluations++;
@@ -188,23 +197,24 @@ HOT_INLINE float lane_sum(float *restrict v)
     return v[0] + v[1];
 }
 
-/* One block of swarm(): lanes n = first .. first + LANES - 1; lane self is
- * at distance 0 and lanes past S count nothing (masks on the bits keep the
- * loop free of branches so that it vectorises). */
+/* One block of swarm(): lanes n = first .. first + LANES - 1.  others[n]
+ * is all ones but for the moving bacterium, whose distance to itself is 0,
+ * valid[n] is 0 for lanes past S, which count nothing (masks on the bits
+ * keep the loop free of branches so that it vectorises). */
 HOT_INLINE void swarm_block(const float *restrict a, const float *restrict b,
+                            const uint32_t *restrict others,
                             const uint32_t *restrict valid, float q, float qq,
-                            uint32_t self_lane, const hx_bfo_config *cfg,
-                            float *restrict acc, float *restrict terms)
+                            const hx_bfo_config *cfg, float *restrict acc,
+                            float *restrict terms)
 {
     const float wa = cfg->w_attract, wr = cfg->w_repellant;
     const float da = cfg->d_attract, hr = cfg->h_repellant;
-    for (uint32_t k = 0; k < LANES; k++) {
+    for (int k = 0; k < LANES; k++) {
         float d2 = a[k] + q * (2.0f * b[k] + qq);
         uint32_t db;
         memcpy(&db, &d2, sizeof db);
         /* cancellation can leave -tiny: negative (sign bit set) -> 0 */
-        uint32_t keep = (db >> 31) == 0u && k != self_lane ? 0xFFFFFFFFu : 0u;
-        db &= keep;
+        db &= others[k] & ((db >> 31) - 1u);
         memcpy(&d2, &db, sizeof d2);
         float term = hr * exp_neg(-wr * d2) - da * exp_neg(-wa * d2);
         uint32_t tb;
@@ -216,16 +226,15 @@ HOT_INLINE void swarm_block(const float *restrict a, const float *restrict b,
     }
 }
 
-/* Jcc at q moves along the current line (ss = |line step|²); the moving
- * bacterium self is at distance 0 from itself.  The pair terms go to
- * st->terms. */
-HOT_INLINE float swarm(const bfo_state *st, float q, float ss, int self)
+/* Jcc at q moves along the current line (ss = |line step|²) of the
+ * bacterium that st->others leaves out.  The pair terms go to st->terms. */
+HOT_INLINE float swarm(const bfo_state *st, float q, float ss)
 {
     float acc[LANES] = {0.0f};
     const float qq = q * ss;
     for (int c = 0; c < st->sp; c += LANES)
-        swarm_block(st->a + c, st->b + c, st->lane_valid + c, q, qq,
-                    (uint32_t)(self - c), st->cfg, acc, st->terms + c);
+        swarm_block(st->a + c, st->b + c, st->others + c, st->lane_valid + c, q,
+                    qq, st->cfg, acc, st->terms + c);
     return lane_sum(acc);
 }
 
@@ -257,91 +266,111 @@ static void random_point(bfo_state *st, float *theta)
         theta[m] = hx_prng_range(&st->rng, cfg->lower[m], cfg->upper[m]);
 }
 
+/* Bacterium i's coordinates from and to the table. */
+HOT_INLINE void load(const bfo_state *st, int i, float *theta)
+{
+    for (int m = 0; m < st->cfg->dim; m++)
+        theta[m] = st->pos[(size_t)m * (size_t)st->sp + (size_t)i];
+}
+
 HOT_INLINE void store(bfo_state *st, int i, const float *theta)
 {
     for (int m = 0; m < st->cfg->dim; m++)
         st->pos[(size_t)m * (size_t)st->sp + (size_t)i] = theta[m];
 }
 
+/* Σ_m v[m]² in the order of m, over the padded length: the padding is 0,
+ * which leaves a sum of squares unchanged, and blocks of constant length
+ * are unrolled by compilers. */
+HOT_INLINE float norm2(const float *v, int dp)
+{
+    float s = 0.0f;
+    for (int c = 0; c < dp; c += DLANES)
+        for (int k = 0; k < DLANES; k++)
+            s += v[c + k] * v[c + k];
+    return s;
+}
+
+HOT_INLINE void scale_block(float *restrict dir, const float *restrict len, float inv)
+{
+    for (int k = 0; k < DLANES; k++)
+        dir[k] = len[k] * (dir[k] * inv);
+}
+
 HOT_INLINE void tumble(bfo_state *st)
 {
     const hx_bfo_config *cfg = st->cfg;
     float *dir = st->step;
-    float norm2;
+    float n2;
     do {
-        norm2 = 0.0f;
-        for (int m = 0; m < cfg->dim; m++) {
+        for (int m = 0; m < cfg->dim; m++)
             dir[m] = hx_prng_range(&st->rng, -1.0f, 1.0f);
-            norm2 += dir[m] * dir[m];
-        }
-    } while (!(norm2 > 0.0f));
-    const float inv = 1.0f / sqrtf(norm2);
-    for (int m = 0; m < cfg->dim; m++) {
-        dir[m] = cfg->step[m] * (dir[m] * inv);
-        st->line_step[m] = dir[m];
-    }
+        n2 = norm2(dir, st->dp);
+    } while (!(n2 > 0.0f));
+    const float inv = 1.0f / sqrtf(n2);
+    for (int c = 0; c < st->dp; c += DLANES)
+        scale_block(dir + c, st->step_len + c, inv);
 }
 
-/* theta = clamp(theta + step).  A coordinate already clamped in this swim is
- * left at its bound (clamping it again would give the same value).  Returns
- * true when a coordinate became clamped, i.e. theta left the line. */
-HOT_INLINE bool move(bfo_state *st, float *theta)
+/* One block of move(). */
+HOT_INLINE uint32_t move_block(float *restrict theta, float *restrict step,
+                               const float *restrict lower,
+                               const float *restrict upper)
 {
-    const hx_bfo_config *cfg = st->cfg;
-    bool left_line = false;
-    for (int m = 0; m < cfg->dim; m++) {
-        if (st->line_step[m] == 0.0f)
-            continue;
-        float v = theta[m] + st->step[m];
-        if (v > cfg->upper[m]) {
-            v = cfg->upper[m];
-            st->line_step[m] = 0.0f;
-            left_line = true;
-        } else if (v < cfg->lower[m]) {
-            v = cfg->lower[m];
-            st->line_step[m] = 0.0f;
-            left_line = true;
-        }
-        theta[m] = v;
+    uint32_t clamped = 0u;
+    for (int k = 0; k < DLANES; k++) {
+        float v = theta[k] + step[k];
+        /* Both comparisons are always made, so the loop becomes selects. */
+        int above = v > upper[k], below = v < lower[k];
+        float to_upper = above ? upper[k] : v;
+        theta[k] = below ? lower[k] : to_upper;
+        step[k] = above | below ? 0.0f : step[k];
+        clamped |= (uint32_t)(above | below);
     }
-    return left_line;
+    return clamped;
 }
 
-HOT_INLINE float norm2(const float *v, int n)
+/* theta = clamp(theta + step).  A coordinate that clamps has its step
+ * zeroed: the direction does not change during a swim, so it would clamp
+ * again at every move, and theta + 0 leaves it on its bound.  Returns
+ * nonzero when a coordinate clamped, i.e. theta left the line. */
+HOT_INLINE uint32_t move(bfo_state *st, float *theta)
 {
-    float s = 0.0f;
-    for (int m = 0; m < n; m++)
-        s += v[m] * v[m];
-    return s;
+    uint32_t clamped = 0u;
+    for (int c = 0; c < st->dp; c += DLANES)
+        clamped |= move_block(theta + c, st->step + c, st->lower + c, st->upper + c);
+    return clamped;
 }
 
 HOT_INLINE void chemotaxis_step(bfo_state *st, int i)
 {
     const hx_bfo_config *cfg = st->cfg;
-    const int dim = cfg->dim;
     float *theta = st->theta;
-    for (int m = 0; m < dim; m++)
-        theta[m] = st->pos[(size_t)m * (size_t)st->sp + (size_t)i];
+    load(st, i, theta);
+    st->others[i] = 0u;
     float f_last = st->cost[i] + swarm_cached(st, i);
     st->health[i] += f_last;
     tumble(st);
-    line_setup(st, theta, st->line_step);
-    float ss = norm2(st->line_step, dim);
+    line_setup(st, theta, st->step);
+    float ss = norm2(st->step, st->dp);
     int q = 0;
     for (int swims = 0;; swims++) {
         if (move(st, theta)) {
-            line_setup(st, theta, st->line_step);
-            ss = norm2(st->line_step, dim);
+            line_setup(st, theta, st->step);
+            ss = norm2(st->step, st->dp);
             q = 0;
         } else {
             q++;
         }
+        /* Jcc first: see the comment at the top. */
+        float jcc = swarm(st, (float)q, ss);
         st->cost[i] = evaluate(st, theta);
-        float f = st->cost[i] + swarm(st, (float)q, ss, i);
+        float f = st->cost[i] + jcc;
         if (swims == cfg->n_swim || !(f < f_last))
             break;
         f_last = f;
     }
+    st->others[i] = 0xFFFFFFFFu;
     store(st, i, theta);
     settle_terms(st, i);
 }
@@ -359,11 +388,12 @@ static void chemotaxis_cycle(bfo_state *st)
 static void fresh_terms(bfo_state *st, int i)
 {
     const int dim = st->cfg->dim;
-    for (int m = 0; m < dim; m++)
-        st->theta[m] = st->pos[(size_t)m * (size_t)st->sp + (size_t)i];
-    memset(st->line_step, 0, (size_t)dim * sizeof(float));
-    line_setup(st, st->theta, st->line_step);
-    (void)swarm(st, 0.0f, 0.0f, i);
+    load(st, i, st->theta);
+    memset(st->step, 0, (size_t)dim * sizeof(float));
+    line_setup(st, st->theta, st->step);
+    st->others[i] = 0u;
+    (void)swarm(st, 0.0f, 0.0f);
+    st->others[i] = 0xFFFFFFFFu;
     settle_terms(st, i);
 }
 
@@ -505,15 +535,18 @@ typedef char bfo_uint32_is_float_sized[sizeof(uint32_t) == sizeof(float) ? 1 : -
 
 /* The workspace, carved in this order; every piece is a multiple of
  * sizeof(float) and (u)int32_t have float's size (checked below) and alignment. */
-static size_t layout(const hx_bfo_config *cfg, int *sp_out)
+static size_t layout(const hx_bfo_config *cfg, int *sp_out, int *dp_out)
 {
     const size_t sp = ((size_t)cfg->n_bacteria + LANES - 1u) / LANES * LANES;
+    const size_t dp = ((size_t)cfg->dim + DLANES - 1u) / DLANES * DLANES;
     const size_t dim = (size_t)cfg->dim;
     *sp_out = (int)sp;
+    *dp_out = (int)dp;
     return (2u * dim * sp     /* pos, pos_spare */
             + 2u * sp * sp    /* pair, pair_spare */
-            + 8u * sp         /* cost, health, lane_valid, a, b, terms, scratch, order */
-            + 3u * dim)       /* theta, step, line_step */
+            + 9u * sp         /* cost, health, lane_valid, others, a, b, terms,
+                                 scratch, order */
+            + 5u * dp)        /* theta, step, step_len, lower, upper */
            * sizeof(float);
 }
 
@@ -521,9 +554,9 @@ size_t hx_bfo_workspace_size(const hx_bfo_config *cfg)
 {
     if (hx_bfo_check_config(cfg) != HX_OK)
         return 0;
-    int sp;
+    int sp, dp;
     /* + alignment slack for a workspace that does not start on a float. */
-    return layout(cfg, &sp) + sizeof(float) - 1u;
+    return layout(cfg, &sp, &dp) + sizeof(float) - 1u;
 }
 
 int hx_bfo_solve(const hx_bfo_config *cfg, hx_bfo_cost_fn cost, void *ctx,
@@ -543,14 +576,14 @@ int hx_bfo_solve(const hx_bfo_config *cfg, hx_bfo_cost_fn cost, void *ctx,
     st.cost_fn = cost;
     st.ctx = ctx;
     hx_prng_seed(&st.rng, cfg->seed);
-    size_t bytes = layout(cfg, &st.sp);
+    size_t bytes = layout(cfg, &st.sp, &st.dp);
     unsigned char *base = workspace;
     size_t misalign = (size_t)((uintptr_t)base % sizeof(float));
     if (misalign != 0u)
         base += sizeof(float) - misalign;
     memset(base, 0, bytes);
     float *w = (float *)(void *)base;
-    const size_t sp = (size_t)st.sp, dim = (size_t)cfg->dim;
+    const size_t sp = (size_t)st.sp, dp = (size_t)st.dp, dim = (size_t)cfg->dim;
     st.pos = w, w += dim * sp;
     st.pos_spare = w, w += dim * sp;
     st.pair = w, w += sp * sp;
@@ -558,14 +591,20 @@ int hx_bfo_solve(const hx_bfo_config *cfg, hx_bfo_cost_fn cost, void *ctx,
     st.cost = w, w += sp;
     st.health = w, w += sp;
     st.lane_valid = (uint32_t *)(void *)w, w += sp;
+    st.others = (uint32_t *)(void *)w, w += sp;
     st.a = w, w += sp;
     st.b = w, w += sp;
     st.terms = w, w += sp;
     st.scratch = w, w += sp;
     st.order = (int32_t *)(void *)w, w += sp;
-    st.theta = w, w += dim;
-    st.step = w, w += dim;
-    st.line_step = w, w += dim;
+    st.theta = w, w += dp;
+    st.step = w, w += dp;
+    st.step_len = w, w += dp;
+    st.lower = w, w += dp;
+    st.upper = w, w += dp;
+    memcpy(st.step_len, cfg->step, dim * sizeof(float));
+    memcpy(st.lower, cfg->lower, dim * sizeof(float));
+    memcpy(st.upper, cfg->upper, dim * sizeof(float));
     st.best_theta = best_theta;
     st.best_cost = INFINITY;
     st.evaluations = 0u;
@@ -573,6 +612,7 @@ int hx_bfo_solve(const hx_bfo_config *cfg, hx_bfo_cost_fn cost, void *ctx,
     const int n = cfg->n_bacteria;
     for (int i = 0; i < n; i++) {
         st.lane_valid[i] = 0xFFFFFFFFu;
+        st.others[i] = 0xFFFFFFFFu;
         random_point(&st, st.theta);
         store(&st, i, st.theta);
         st.cost[i] = evaluate(&st, st.theta);

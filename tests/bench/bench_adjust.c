@@ -5,7 +5,10 @@
  * after.  The same problems are also solved by a straightforward BFO written
  * here (direct O(S M) distances and libm expf at every evaluation, same
  * loop and the same cached costs) to quote the speed-up and to check that
- * the fast library reaches the same answers.
+ * the fast library reaches the same answers: it exits 1 unless every
+ * problem took the same number of evaluations and reached the same best J
+ * within a relative 1e-6 (the two round differently, so a comparison of
+ * fitnesses could flip on a tie; none does on these problems).
  *
  *     bench_adjust [N]          N problems, default 200
  *
@@ -307,6 +310,11 @@ int main(int argc, char **argv)
            quantile(err_b, n, 0.5), eb_mean, quantile(err_a, n, 0.5), ea_mean, err_grew, n);
     printf("  accepted (eps, delta <= 1 mm)  before %d of %d   after %d of %d\n",
            accepted_before, n, accepted_after, n);
+    int agree = same_evals == n && max_rel_dev <= 1e-6;
+    if (!agree)
+        fprintf(stderr, "bench_adjust: the library and the straightforward BFO disagree "
+                        "(evaluation counts equal in %d of %d, best J within %.2g)\n",
+                same_evals, n, max_rel_dev);
     free(ws);
     free(t_fast);
     free(t_ref);
@@ -316,5 +324,5 @@ int main(int argc, char **argv)
     free(j_b);
     free(j_a);
     free(j_ref);
-    return 0;
+    return agree ? 0 : 1;
 }

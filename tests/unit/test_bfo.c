@@ -188,31 +188,37 @@ static void same_seed_same_result_other_seed_differs(void **state)
 
 /* The workspace size is exact enough that ASan (VARIANT=san) sees any write
  * past it, also from a start that is not float-aligned; one byte less is
- * refused before anything is written. */
+ * refused before anything is written.  M = 3 and 9 pad to one and two
+ * blocks of 8 coordinates. */
 static void workspace_size_is_what_is_used(void **state)
 {
     (void)state;
-    g_dim = 3;
     const int sizes[] = {2, 3, 9, 16, 17};
-    for (size_t k = 0; k < sizeof sizes / sizeof sizes[0]; k++) {
-        hx_bfo_config cfg = box(3, -1.0f, 1.0f, 0.05f);
-        cfg.n_bacteria = sizes[k];
-        cfg.n_reproduction = 2;
-        cfg.n_elim_disp = 2;
-        size_t n = hx_bfo_workspace_size(&cfg);
-        /* the size bfo.h states, P = S rounded up to 16 */
-        size_t p = ((size_t)sizes[k] + 15u) / 16u * 16u;
-        assert_int_equal(n, 4u * (2u * p * p + (2u * 3u + 8u) * p + 3u * 3u) + 3u);
-        float t[HX_BFO_MAX_DIM];
-        hx_bfo_result r;
-        counter c = {0};
-        for (size_t off = 0; off < 4; off++) {
-            unsigned char *raw = malloc(n + off);
-            assert_non_null(raw);
-            assert_int_equal(hx_bfo_solve(&cfg, sphere, &c, raw + off, n, t, &r), HX_OK);
-            assert_int_equal(hx_bfo_solve(&cfg, sphere, &c, raw + off, n - 1, t, &r),
-                             HX_ENOSPC);
-            free(raw);
+    const int dims[] = {3, 9};
+    for (size_t d = 0; d < sizeof dims / sizeof dims[0]; d++) {
+        g_dim = dims[d];
+        for (size_t k = 0; k < sizeof sizes / sizeof sizes[0]; k++) {
+            hx_bfo_config cfg = box(g_dim, -1.0f, 1.0f, 0.05f);
+            cfg.n_bacteria = sizes[k];
+            cfg.n_reproduction = 2;
+            cfg.n_elim_disp = 2;
+            size_t n = hx_bfo_workspace_size(&cfg);
+            /* the size bfo.h states: P = S rounded up to 16, D = M rounded
+             * up to 8 */
+            size_t m = (size_t)g_dim, p = ((size_t)sizes[k] + 15u) / 16u * 16u;
+            size_t dp = (m + 7u) / 8u * 8u;
+            assert_int_equal(n, 4u * (2u * p * p + (2u * m + 9u) * p + 5u * dp) + 3u);
+            float t[HX_BFO_MAX_DIM];
+            hx_bfo_result r;
+            counter c = {0};
+            for (size_t off = 0; off < 4; off++) {
+                unsigned char *raw = malloc(n + off);
+                assert_non_null(raw);
+                assert_int_equal(hx_bfo_solve(&cfg, sphere, &c, raw + off, n, t, &r), HX_OK);
+                assert_int_equal(hx_bfo_solve(&cfg, sphere, &c, raw + off, n - 1, t, &r),
+                                 HX_ENOSPC);
+                free(raw);
+            }
         }
     }
 }
