@@ -8,7 +8,12 @@ PROGRAMS += apps/hx-pose
 apps/hx-pose_SRCS := apps/hx-pose-src/main.c
 apps/hx-pose_LIBS = $(VISION_A)
 apps/hx-pose_LDLIBS = $(VISION_LDLIBS)
-# The inner loop of the hybrid controller: six CiA 402 drives in CST, fixed-step
-# PIDs from its own SYNC (apps/hexa-ctl.ini); --help.
+# The hybrid controller: six CiA 402 drives in CST, fixed-step PIDs from its own
+# SYNC, the vision outer loop in a thread of its own (apps/hexa-ctl.ini);
+# --help.  It links the simulator's library for the simulated camera
+# (sim/camera_truth.h), one of its three camera drivers.
 PROGRAMS += apps/hexa-ctl
-apps/hexa-ctl_SRCS := apps/hexa-ctl-src/main.c apps/hexa-ctl-src/config.c
+apps/hexa-ctl_SRCS := apps/hexa-ctl-src/main.c apps/hexa-ctl-src/config.c \
+	apps/hexa-ctl-src/sequencer.c apps/hexa-ctl-src/vision_worker.c
+apps/hexa-ctl_LIBS = $(VISION_A) $(SIM_A)
+apps/hexa-ctl_LDLIBS = $(SIM_LDLIBS) -lpthread

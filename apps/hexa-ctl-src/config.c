@@ -19,7 +19,7 @@ void ctl_config_default(ctl_config *c)
     strcpy(c->iface, "vcan0");
     for (int i = 0; i < CTL_ARMS; i++) {
         c->nodes[i] = (uint8_t)(i + 1);
-        c->joint[i] = (ctl_joint){2.0f, 10.0f, 0.02f, 0.004f, 0.96f, 0.5f};
+        c->joint[i] = (ctl_joint){2.0f, 30.0f, 0.02f, 0.004f, 0.96f, 0.5f};
     }
     c->rated_torque_nm = 0.32f;
     c->counts_per_arm_rev = 163840;
@@ -42,6 +42,43 @@ void ctl_config_default(ctl_config *c)
     c->sweep_count = 60;
     c->sweep_move_s = 0.3f;
     c->sweep_dwell_s = 0.2f;
+    c->helix_s = 8.0f;
+    c->helix_radius_mm = 40.0f;
+    c->helix_height_mm = 60.0f;
+    c->helix_turns = 2.0f;
+    c->control = CTL_CONTROL_PID;
+    c->outer = hx_outer_default_config();
+    c->outer_settle_s = 0.3f;
+    c->outer_correction_s = 0.1f;
+    c->vision_timeout_ms = 5000;
+    c->dloop_ki_per_s = 5.0f;
+    c->dloop_limit_deg = 1.0f;
+    c->camera = CTL_CAMERA_SIM;
+    strcpy(c->camera_left, "/hexavis-truth");
+    strcpy(c->camera_right, "/hexavis-truth");
+    c->video_every = 1;
+}
+
+static const char *const CONTROL_NAME[] = {"pid", "double-pid", "hybrid-bfo", "hybrid-rigid"};
+
+const char *ctl_control_str(ctl_control c)
+{
+    return (unsigned)c < sizeof CONTROL_NAME / sizeof CONTROL_NAME[0] ? CONTROL_NAME[c] : "?";
+}
+
+int ctl_parse_control(const char *s, ctl_control *out)
+{
+    for (unsigned i = 0; i < sizeof CONTROL_NAME / sizeof CONTROL_NAME[0]; i++)
+        if (strcmp(s, CONTROL_NAME[i]) == 0) {
+            *out = (ctl_control)i;
+            return 0;
+        }
+    return -1;
+}
+
+bool ctl_control_is_hybrid(ctl_control c)
+{
+    return c == CTL_CONTROL_HYBRID_BFO || c == CTL_CONTROL_HYBRID_RIGID;
 }
 
 const char *ctl_mode_str(ctl_mode m)
@@ -50,6 +87,7 @@ const char *ctl_mode_str(ctl_mode m)
     case CTL_MODE_HOLD: return "hold";
     case CTL_MODE_P2P: return "p2p";
     case CTL_MODE_SWEEP: return "sweep";
+    case CTL_MODE_HELIX: return "helix";
     }
     return "?";
 }
@@ -59,6 +97,7 @@ int ctl_parse_mode(const char *s, ctl_mode *out)
     if (strcmp(s, "hold") == 0) *out = CTL_MODE_HOLD;
     else if (strcmp(s, "p2p") == 0) *out = CTL_MODE_P2P;
     else if (strcmp(s, "sweep") == 0) *out = CTL_MODE_SWEEP;
+    else if (strcmp(s, "helix") == 0) *out = CTL_MODE_HELIX;
     else return -1;
     return 0;
 }
@@ -251,7 +290,7 @@ static int on_key(void *ctx, const char *sec, const char *key, const char *v, un
     } else if (strcmp(sec, "trajectory") == 0) {
         if (strcmp(key, "mode") == 0) {
             if (ctl_parse_mode(v, &c->mode) != 0)
-                return bad(x, "mode: '%s' is not hold, p2p or sweep%s", v, "");
+                return bad(x, "mode: '%s' is not hold, p2p, sweep or helix%s", v, "");
             return HX_OK;
         }
         if (strcmp(key, "target") == 0) {
@@ -272,6 +311,83 @@ static int on_key(void *ctx, const char *sec, const char *key, const char *v, un
             return get_float(x, key, v, 0.001f, 3600.0f, &c->sweep_move_s);
         if (strcmp(key, "sweep_dwell_s") == 0)
             return get_float(x, key, v, 0.0f, 3600.0f, &c->sweep_dwell_s);
+        if (strcmp(key, "helix_s") == 0)
+            return get_float(x, key, v, 0.1f, 3600.0f, &c->helix_s);
+        if (strcmp(key, "helix_radius_mm") == 0)
+            return get_float(x, key, v, 0.0f, 1000.0f, &c->helix_radius_mm);
+        if (strcmp(key, "helix_height_mm") == 0)
+            return get_float(x, key, v, 0.0f, 1000.0f, &c->helix_height_mm);
+        if (strcmp(key, "helix_turns") == 0)
+            return get_float(x, key, v, 0.0f, 100.0f, &c->helix_turns);
+    } else if (strcmp(sec, "control") == 0) {
+        if (strcmp(key, "mode") == 0) {
+            if (ctl_parse_control(v, &c->control) != 0)
+                return bad(x, "mode: '%s' is not pid, double-pid, hybrid-bfo or hybrid-rigid%s",
+                           v, "");
+            return HX_OK;
+        }
+    } else if (strcmp(sec, "outer") == 0) {
+        hx_outer_config *o = &c->outer;
+        float deg;
+        if (strcmp(key, "gain") == 0)
+            return get_float(x, key, v, 1e-3f, 1.0f, &o->gain);
+        if (strcmp(key, "max_step_mm") == 0)
+            return get_float(x, key, v, 1e-3f, 100.0f, &o->max_step_mm);
+        if (strcmp(key, "max_offset_mm") == 0)
+            return get_float(x, key, v, 1e-3f, 100.0f, &o->max_offset_mm);
+        if (strcmp(key, "tol_mm") == 0)
+            return get_float(x, key, v, 0.0f, 100.0f, &o->tol_mm);
+        float *rad = strcmp(key, "max_step_deg") == 0     ? &o->max_step_rad
+                     : strcmp(key, "max_offset_deg") == 0 ? &o->max_offset_rad
+                     : strcmp(key, "tol_deg") == 0        ? &o->tol_rad
+                                                          : NULL;
+        if (rad != NULL) {
+            rc = get_float(x, key, v, strcmp(key, "tol_deg") == 0 ? 0.0f : 1e-4f, 30.0f, &deg);
+            *rad = deg * DEG;
+            return rc;
+        }
+        if (strcmp(key, "max_iterations") == 0)
+            return get_int(x, key, v, 1, 1000, &o->max_iterations);
+        if (strcmp(key, "settle_s") == 0)
+            return get_float(x, key, v, 0.0f, 60.0f, &c->outer_settle_s);
+        if (strcmp(key, "correction_s") == 0)
+            return get_float(x, key, v, 0.001f, 60.0f, &c->outer_correction_s);
+        if (strcmp(key, "timeout_ms") == 0) {
+            rc = get_int(x, key, v, 1, 600000, &n);
+            c->vision_timeout_ms = (uint32_t)n;
+            return rc;
+        }
+    } else if (strcmp(sec, "double_loop") == 0) {
+        if (strcmp(key, "ki_per_s") == 0)
+            return get_float(x, key, v, 0.0f, 1000.0f, &c->dloop_ki_per_s);
+        if (strcmp(key, "limit_deg") == 0)
+            return get_float(x, key, v, 0.0f, 30.0f, &c->dloop_limit_deg);
+    } else if (strcmp(sec, "vision") == 0) {
+        if (strcmp(key, "camera") == 0) {
+            if (strcmp(v, "sim") == 0)
+                c->camera = CTL_CAMERA_SIM;
+            else if (strcmp(v, "files") == 0)
+                c->camera = CTL_CAMERA_FILES;
+            else if (strcmp(v, "device") == 0)
+                c->camera = CTL_CAMERA_DEVICE;
+            else
+                return bad(x, "camera: '%s' is not sim, files or device%s", v, "");
+            return HX_OK;
+        }
+        char *path = strcmp(key, "left") == 0     ? c->camera_left
+                     : strcmp(key, "right") == 0  ? c->camera_right
+                     : strcmp(key, "calib") == 0  ? c->calib_path
+                     : strcmp(key, "config") == 0 ? c->vision_config_path
+                     : strcmp(key, "video") == 0  ? c->video_path
+                                                  : NULL;
+        if (path != NULL) {
+            if (strlen(v) >= CTL_PATH_MAX)
+                return bad(x, "%s: longer than 255 characters%s", key, "");
+            strcpy(path, v);
+            return HX_OK;
+        }
+        if (strcmp(key, "video_every") == 0)
+            return get_int(x, key, v, 1, 100000, &c->video_every);
     } else if (strcmp(sec, "geometry") == 0) {
         rc = hx_kin_geometry_set(&c->geom, key, v);
         if (rc != HX_OK)
@@ -322,6 +438,11 @@ int ctl_config_finish(ctl_config *c, char *msg, size_t msg_size)
         rc = hx_kin_check_geometry(&c->geom);
     if (rc != HX_OK) {
         snprintf(msg, msg_size, "[geometry] is not a usable robot: %s", hx_status_str(rc));
+        return -1;
+    }
+    hx_outer probe;
+    if (hx_outer_init(&probe, &c->outer) != HX_OK) {
+        snprintf(msg, msg_size, "[outer] settings rejected (gain 0..1, positive steps and bounds)");
         return -1;
     }
     if ((float)c->pdo_deadline_us * 1e-6f >= 1.0f / c->rate_hz) {

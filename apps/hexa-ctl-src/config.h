@@ -6,6 +6,7 @@
 #define HEXA_CTL_CONFIG_H
 
 #include "hexavis/kinematics.h"
+#include "hexavis/outer.h"
 #include "hexavis/pose.h"
 
 #include <stdbool.h>
@@ -14,7 +15,21 @@
 
 #define CTL_ARMS 6
 
-typedef enum ctl_mode { CTL_MODE_HOLD = 0, CTL_MODE_P2P, CTL_MODE_SWEEP } ctl_mode;
+typedef enum ctl_mode { CTL_MODE_HOLD = 0, CTL_MODE_P2P, CTL_MODE_SWEEP, CTL_MODE_HELIX } ctl_mode;
+
+/* What closes the loop round the six joint PIDs. */
+typedef enum ctl_control {
+    CTL_CONTROL_PID = 0,      /* the joint PIDs alone */
+    CTL_CONTROL_DOUBLE_PID,   /* plus an outer integral on the encoder error (paper ref. [15]) */
+    CTL_CONTROL_HYBRID_BFO,   /* plus the vision outer loop, BFO adjustment */
+    CTL_CONTROL_HYBRID_RIGID  /* plus the vision outer loop, rigid-layout fit */
+} ctl_control;
+
+/* sim: the simulator's cameras (sim/camera_truth.h); files: image pairs or
+ * two folders of them; device: two V4L2 cameras (apps/vision/camera.h). */
+typedef enum ctl_camera { CTL_CAMERA_SIM = 0, CTL_CAMERA_FILES, CTL_CAMERA_DEVICE } ctl_camera;
+
+#define CTL_PATH_MAX 256
 
 typedef struct ctl_joint {
     float kp;                /* motor N m per arm rad */
@@ -56,6 +71,25 @@ typedef struct ctl_config {
     int32_t sweep_count;
     float sweep_move_s;
     float sweep_dwell_s;
+    float helix_s;               /* helix duration */
+    float helix_radius_mm, helix_height_mm, helix_turns;
+    /* [control] */
+    ctl_control control;
+    /* [outer] */
+    hx_outer_config outer;       /* the law; its *_rad from *_deg keys */
+    float outer_settle_s;        /* still time before each measurement */
+    float outer_correction_s;    /* a new offset is blended in over this */
+    uint32_t vision_timeout_ms;  /* a measurement not back in this is a camera failure */
+    /* [double_loop] */
+    float dloop_ki_per_s;        /* rad of correction per (rad of encoder error s) */
+    float dloop_limit_deg;       /* |correction| bound, arm degrees */
+    /* [vision] */
+    ctl_camera camera;
+    char camera_left[CTL_PATH_MAX], camera_right[CTL_PATH_MAX]; /* sim: the truth object */
+    char calib_path[CTL_PATH_MAX];   /* "" = images taken as rectified */
+    char vision_config_path[CTL_PATH_MAX];
+    char video_path[CTL_PATH_MAX];   /* "" = none */
+    int32_t video_every;             /* every N-th measurement goes into the video */
     /* [geometry] */
     hx_kin_geometry geom;
 } ctl_config;
@@ -72,6 +106,9 @@ int ctl_config_load(ctl_config *c, const char *path, char *msg, size_t msg_size)
 int ctl_parse_pose(const char *s, hx_pose *out);
 int ctl_parse_mode(const char *s, ctl_mode *out);
 const char *ctl_mode_str(ctl_mode m);
+int ctl_parse_control(const char *s, ctl_control *out);
+const char *ctl_control_str(ctl_control c);
+bool ctl_control_is_hybrid(ctl_control c);
 
 /* Geometry re-centred and checked, limits sane; msg says what is wrong. */
 int ctl_config_finish(ctl_config *c, char *msg, size_t msg_size);

@@ -1,17 +1,21 @@
 /*
- * hexa-ctl: the inner loop of the hybrid controller (paper Figure 2).
+ * hexa-ctl: the hybrid vision/position controller (paper Figure 2).
  *
  * Boots six CiA 402 drives (co_boot: reset, identity, PDO mapping over SDO,
  * heartbeat, CST confirmed through 0x6061, NMT start), enables them
  * (co_402), then runs a fixed-step loop on absolute deadlines: SYNC out,
  * the six TPDO1s in (statusword, 0x6064, 0x6077), θ_r = IK(x_r(t)), six
  * PIDs on θ_r − θ, six RPDO1s (controlword, 0x6071) out before the next
- * SYNC.  Any fault (heartbeat, EMCY, drive fault, following error,
+ * SYNC.  The outer loop (sequencer.h, vision_worker.h) corrects x_r from the
+ * cameras in a thread of its own; the double-loop PID mode corrects θ_r from
+ * the encoder error instead.  Any fault (heartbeat, EMCY, drive fault, following error,
  * unreachable pose, bus-off, lost TPDOs) and SIGINT/SIGTERM quick-stop
  * every drive.  Exit: 0 done or stopped by a signal, 1 a fault, 2 usage or
  * configuration, 3 bring-up failed.
  */
 #include "config.h"
+#include "sequencer.h"
+#include "vision_worker.h"
 
 #include "hexavis/co_402.h"
 #include "hexavis/co_boot.h"
@@ -63,6 +67,7 @@ static hx_boot_config bootcfg[N];
 static hx_402 drv[N];
 static hx_pdo_rx tpdo[N];
 static hx_pid pid[N];
+static hx_pid dloop[N]; /* double-loop PID: the outer integral on the encoder error */
 static hx_hb_consumer hb;
 static hx_hb_node hb_nodes[N];
 static hx_sync sync_prod;
@@ -224,49 +229,7 @@ static int boot_all(void)
     return failed ? -1 : 0;
 }
 
-/* ---- trajectory ------------------------------------------------------------ */
-
-static hx_traj_config tcfg;
-static hx_pose start_pose;
-
-/* The reference pose at t_s since the motion began; *done after it ends. */
-static int traj_at(float t, hx_pose *out, bool *done)
-{
-    *done = false;
-    switch (cfg.mode) {
-    case CTL_MODE_HOLD:
-        *out = start_pose;
-        *done = t >= cfg.duration_s + cfg.settle_s;
-        return HX_OK;
-    case CTL_MODE_P2P:
-        *done = t >= cfg.duration_s + cfg.settle_s;
-        return hx_traj_p2p(&start_pose, &cfg.target, cfg.duration_s, t, out);
-    case CTL_MODE_SWEEP: {
-        hx_pose first;
-        hx_traj_sweep(&tcfg, 0, &first);
-        if (t < cfg.duration_s)
-            return hx_traj_p2p(&start_pose, &first, cfg.duration_s, t, out);
-        float u = t - cfg.duration_s, per = cfg.sweep_dwell_s + cfg.sweep_move_s;
-        int k = (int)floorf(u / per);
-        int last = cfg.sweep_count - 1;
-        if (k >= last) {
-            hx_traj_sweep(&tcfg, last, out);
-            *done = u >= (float)last * per + cfg.sweep_dwell_s + cfg.settle_s;
-            return HX_OK;
-        }
-        float w = u - (float)k * per;
-        hx_pose a, b;
-        hx_traj_sweep(&tcfg, k, &a);
-        hx_traj_sweep(&tcfg, k + 1, &b);
-        if (w < cfg.sweep_dwell_s) {
-            *out = a;
-            return HX_OK;
-        }
-        return hx_traj_p2p(&a, &b, cfg.sweep_move_s, w - cfg.sweep_dwell_s, out);
-    }
-    }
-    return HX_EINVAL;
-}
+/* ---- poses ------------------------------------------------------------------ */
 
 static void describe_ik(const hx_kin_diag *d, char *buf, size_t size)
 {
@@ -294,6 +257,36 @@ static int check_pose(const hx_pose *p, char *why, size_t size)
     else if (rc != HX_OK)
         snprintf(why, size, "%s", hx_status_str(rc));
     return rc;
+}
+
+/* ---- logs ------------------------------------------------------------------ */
+
+static void log_pose(FILE *f, const hx_pose *p)
+{
+    fprintf(f, ",%.4f,%.4f,%.4f,%.5f,%.5f,%.5f", (double)p->x_mm, (double)p->y_mm,
+            (double)p->z_mm, p->alpha_rad * RAD2DEG, p->beta_rad * RAD2DEG, p->gamma_rad * RAD2DEG);
+}
+
+static void log_measurement(FILE *f, const ctl_vision_reply *r, bool used, const ctl_seq_update *up,
+                            double t_s)
+{
+    /* the reason is free text: quoted, its quotes doubled (RFC 4180) */
+    fprintf(f, "%.6f,%llu,%d,%d,%s,\"", t_s,
+            (unsigned long long)(r->status == 0 ? r->grab_cycle : r->job.cycle), r->job.point,
+            r->job.iteration, r->status != 0 ? "failed" : used ? "ok" : "rejected");
+    for (const char *c = r->reason; *c; c++)
+        fputs(*c == '"' ? "\"\"" : (char[]){*c, 0}, f);
+    fputc('"', f);
+    log_pose(f, &r->job.desired);
+    log_pose(f, &r->raw);
+    log_pose(f, &r->measured);
+    log_pose(f, &up->reference_after);
+    if (used)
+        fprintf(f, ",%.4f,%.5f", (double)up->step.error_mm, up->step.error_rad * RAD2DEG);
+    else
+        fputs(",,", f);
+    fprintf(f, ",%.5g,%.5g,%d,%.3f,%.3f\n", (double)r->j_raw, (double)r->j_adj, r->accepted,
+            r->t_adjust_ms, r->t_total_ms);
 }
 
 /* ---- timing ---------------------------------------------------------------- */
@@ -325,25 +318,37 @@ static double hist_pct(const uint32_t *h, uint64_t n, double p)
 static void usage(FILE *f)
 {
     fputs("usage: hexa-ctl [-c FILE] [options]\n"
-          "The Hexa's inner loop: boot six CiA 402 drives (CST), enable them and run\n"
-          "six fixed-step PIDs on the arm angles from its own SYNC; theta_r is the\n"
-          "inverse kinematics of the trajectory pose.  Faults, SIGINT and SIGTERM\n"
-          "quick-stop every drive.\n"
-          "  -c, --config FILE   INI settings (apps/hexa-ctl.ini documents every key)\n"
-          "  -i, --iface IFACE   CAN interface (default vcan0)\n"
-          "      --mode M        hold | p2p | sweep (default p2p)\n"
-          "      --target POSE   p2p target X,Y,Z,ALPHA,BETA,GAMMA in mm and degrees\n"
-          "                      (default the home pose 0,0,220,0,0,0)\n"
-          "      --duration S    p2p / approach duration, s (default 2)\n"
-          "      --settle S      hold time after the motion, s (default 1)\n"
-          "      --log FILE      CSV, one row per cycle: time, phase, reference pose,\n"
-          "                      theta_r and theta (deg), torques (N m), timing (us)\n"
-          "  -h, --help          this text\n"
+          "The Hexa's hybrid vision/position controller: boot six CiA 402 drives (CST),\n"
+          "enable them and run six fixed-step PIDs on the arm angles from its own SYNC;\n"
+          "theta_r is the inverse kinematics of the reference pose x_r, which the\n"
+          "vision outer loop corrects from the cameras' x_c (hybrid modes).  Faults,\n"
+          "SIGINT and SIGTERM quick-stop every drive.\n"
+          "  -c, --config FILE     INI settings (apps/hexa-ctl.ini documents every key)\n"
+          "  -i, --iface IFACE     CAN interface (default vcan0)\n"
+          "      --control C       pid | double-pid | hybrid-bfo | hybrid-rigid\n"
+          "                        (default pid)\n"
+          "      --trajectory T    hold | p2p | sweep | helix (default p2p); sweep is\n"
+          "                        the paper's 60 validation positions\n"
+          "      --target POSE     p2p target X,Y,Z,ALPHA,BETA,GAMMA in mm and degrees\n"
+          "                        (default the home pose 0,0,220,0,0,0)\n"
+          "      --duration S      p2p / approach duration, s (default 2)\n"
+          "      --settle S        hold time after the motion, s (default 1)\n"
+          "      --calib FILE      [vision] calib: stereo calibration YAML (hx-calib)\n"
+          "      --vision-config FILE  [vision] config: pipeline INI (hx-pose --config)\n"
+          "      --video FILE      [vision] video: the left camera with the detected\n"
+          "                        markers, MJPG .avi, one frame per measurement\n"
+          "      --log FILE        CSV, one row per cycle: time, phase, x_d, x_r, the\n"
+          "                        joint angles IK(x_d), theta_r and theta (deg),\n"
+          "                        torques (N m), timing (us)\n"
+          "      --vision-log FILE CSV, one row per measurement: x_d, x_c before and\n"
+          "                        after adjustment, x_r after the update, J, timing\n"
+          "  -h, --help            this text\n"
           "Exit status: 0 trajectory done, or stopped by SIGINT/SIGTERM after a\n"
           "quick stop; 1 a fault (heartbeat lost, EMCY, drive fault, following error,\n"
           "unreachable pose, bus-off, TPDOs lost) after a quick stop; 2 usage or\n"
           "configuration error (FILE:LINE: reason); 3 bring-up failed (bus, boot,\n"
-          "enable).\n",
+          "enable).  A camera that fails or a measurement that is rejected leaves the\n"
+          "loop PID-only for that target; they are counted and reported, not faults.\n",
           f);
 }
 
@@ -351,12 +356,16 @@ int main(int argc, char **argv)
 {
     ctl_config_default(&cfg);
     const char *config_path = NULL, *log_path = NULL, *iface = NULL, *mode = NULL,
-               *target = NULL, *duration = NULL, *settle = NULL;
+               *target = NULL, *duration = NULL, *settle = NULL, *control = NULL,
+               *vlog_path = NULL, *calib = NULL, *vconfig = NULL, *video = NULL;
     static const struct option opts[] = {
         {"config", required_argument, NULL, 'c'}, {"iface", required_argument, NULL, 'i'},
-        {"mode", required_argument, NULL, 'm'},   {"target", required_argument, NULL, 't'},
+        {"trajectory", required_argument, NULL, 'm'}, {"target", required_argument, NULL, 't'},
         {"duration", required_argument, NULL, 'd'}, {"settle", required_argument, NULL, 's'},
         {"log", required_argument, NULL, 'l'},    {"help", no_argument, NULL, 'h'},
+        {"control", required_argument, NULL, 'C'}, {"vision-log", required_argument, NULL, 'V'},
+        {"calib", required_argument, NULL, 'K'},  {"vision-config", required_argument, NULL, 'P'},
+        {"video", required_argument, NULL, 'W'},
         {NULL, 0, NULL, 0}};
     int o;
     while ((o = getopt_long(argc, argv, "c:i:h", opts, NULL)) != -1) {
@@ -368,6 +377,11 @@ int main(int argc, char **argv)
         case 'd': duration = optarg; break;
         case 's': settle = optarg; break;
         case 'l': log_path = optarg; break;
+        case 'C': control = optarg; break;
+        case 'V': vlog_path = optarg; break;
+        case 'K': calib = optarg; break;
+        case 'P': vconfig = optarg; break;
+        case 'W': video = optarg; break;
         case 'h': usage(stdout); return EXIT_DONE;
         default: usage(stderr); return EXIT_USAGE;
         }
@@ -389,8 +403,26 @@ int main(int argc, char **argv)
         strcpy(cfg.iface, iface);
     }
     if (mode != NULL && ctl_parse_mode(mode, &cfg.mode) != 0) {
-        fprintf(stderr, "hexa-ctl: --mode: '%s' is not hold, p2p or sweep\n", mode);
+        fprintf(stderr, "hexa-ctl: --trajectory: '%s' is not hold, p2p, sweep or helix\n", mode);
         return EXIT_USAGE;
+    }
+    if (control != NULL && ctl_parse_control(control, &cfg.control) != 0) {
+        fprintf(stderr,
+                "hexa-ctl: --control: '%s' is not pid, double-pid, hybrid-bfo or hybrid-rigid\n",
+                control);
+        return EXIT_USAGE;
+    }
+    const struct { const char *arg; char *dst; } paths[] = {
+        {calib, cfg.calib_path}, {vconfig, cfg.vision_config_path}, {video, cfg.video_path}};
+    for (size_t k = 0; k < sizeof paths / sizeof paths[0]; k++) {
+        if (paths[k].arg == NULL)
+            continue;
+        if (strlen(paths[k].arg) >= CTL_PATH_MAX) {
+            fprintf(stderr, "hexa-ctl: '%s' is longer than %d characters\n", paths[k].arg,
+                    CTL_PATH_MAX - 1);
+            return EXIT_USAGE;
+        }
+        strcpy(paths[k].dst, paths[k].arg);
     }
     if (target != NULL) {
         if (ctl_parse_pose(target, &cfg.target) != 0) {
@@ -418,28 +450,27 @@ int main(int argc, char **argv)
         fprintf(stderr, "hexa-ctl: %s%s%s\n", config_path ? config_path : "", config_path ? ": " : "", msg);
         return EXIT_USAGE;
     }
-    tcfg = hx_traj_default_config(&cfg.geom.home);
-    tcfg.sweep_half_mm = cfg.sweep_half_mm;
-    tcfg.sweep_count = cfg.sweep_count;
     /* Every pose the trajectory aims at must be reachable before the bus is touched. */
     char why[300];
-    if (cfg.mode == CTL_MODE_P2P && check_pose(&cfg.target, why, sizeof why) != HX_OK) {
-        if (cfg.target_line > 0)
-            fprintf(stderr, "%s:%u: target unreachable: %s\n", config_path, cfg.target_line, why);
-        else
-            fprintf(stderr, "hexa-ctl: target unreachable: %s\n", why);
+    static ctl_seq seq;
+    if (ctl_seq_init(&seq, &cfg, &cfg.geom.home, false, 0.0) != HX_OK) {
+        fprintf(stderr, "hexa-ctl: trajectory settings rejected\n");
         return EXIT_USAGE;
     }
-    if (cfg.mode == CTL_MODE_SWEEP)
-        for (int k = 0; k < cfg.sweep_count; k++) {
-            hx_pose p;
-            hx_traj_sweep(&tcfg, k, &p);
-            if (check_pose(&p, why, sizeof why) != HX_OK) {
-                fprintf(stderr, "hexa-ctl: sweep pose %d (z %.1f mm) unreachable: %s\n", k,
-                        (double)p.z_mm, why);
-                return EXIT_USAGE;
-            }
-        }
+    hx_pose tp;
+    for (int k = 0; ctl_seq_targets(&cfg, &seq.traj, k, &tp) == HX_OK; k++) {
+        if (check_pose(&tp, why, sizeof why) == HX_OK)
+            continue;
+        if (cfg.mode == CTL_MODE_P2P && cfg.target_line > 0)
+            fprintf(stderr, "%s:%u: target unreachable: %s\n", config_path, cfg.target_line, why);
+        else if (cfg.mode == CTL_MODE_P2P)
+            fprintf(stderr, "hexa-ctl: target unreachable: %s\n", why);
+        else
+            fprintf(stderr, "hexa-ctl: %s pose %d (%.1f, %.1f, %.1f mm) unreachable: %s\n",
+                    ctl_mode_str(cfg.mode), k, (double)tp.x_mm, (double)tp.y_mm, (double)tp.z_mm,
+                    why);
+        return EXIT_USAGE;
+    }
 
     FILE *log = NULL;
     if (log_path != NULL) {
@@ -450,12 +481,40 @@ int main(int argc, char **argv)
         }
         static char logbuf[1 << 20];
         setvbuf(log, logbuf, _IOFBF, sizeof logbuf);
-        fprintf(log, "t_s,cycle,phase,x_ref_mm,y_ref_mm,z_ref_mm");
+        fprintf(log, "t_s,cycle,phase,control,point,xd_mm,yd_mm,zd_mm,ad_deg,bd_deg,gd_deg,"
+                     "xr_mm,yr_mm,zr_mm,ar_deg,br_deg,gr_deg");
+        for (int i = 1; i <= N; i++) fprintf(log, ",des%d_deg", i);
         for (int i = 1; i <= N; i++) fprintf(log, ",ref%d_deg", i);
         for (int i = 1; i <= N; i++) fprintf(log, ",act%d_deg", i);
         for (int i = 1; i <= N; i++) fprintf(log, ",tau%d_nm", i);
         for (int i = 1; i <= N; i++) fprintf(log, ",tau_act%d_nm", i);
         fprintf(log, ",tpdos,period_us,wake_late_us,sync_to_rpdo_us\n");
+    }
+    FILE *vlog = NULL;
+    if (vlog_path != NULL) {
+        vlog = fopen(vlog_path, "w");
+        if (vlog == NULL) {
+            fprintf(stderr, "hexa-ctl: %s: cannot create the vision log\n", vlog_path);
+            if (log) fclose(log);
+            return EXIT_USAGE;
+        }
+        fprintf(vlog, "t_s,cycle,point,iteration,status,reason,xd_mm,yd_mm,zd_mm,ad_deg,bd_deg,"
+                      "gd_deg,raw_x_mm,raw_y_mm,raw_z_mm,raw_a_deg,raw_b_deg,raw_g_deg,x_mm,y_mm,"
+                      "z_mm,a_deg,b_deg,g_deg,xr_mm,yr_mm,zr_mm,ar_deg,br_deg,gr_deg,err_mm,"
+                      "err_deg,j_raw,j_adj,accepted,t_adjust_ms,t_total_ms\n");
+    }
+    ctl_vision *vision = NULL;
+    const bool hybrid = ctl_control_is_hybrid(cfg.control);
+    if (hybrid) {
+        int vrc = ctl_vision_start(&cfg, &vision, msg, sizeof msg);
+        if (vrc == CTL_VISION_ECONFIG) {
+            fprintf(stderr, "hexa-ctl: %s\n", msg);
+            if (log) fclose(log);
+            if (vlog) fclose(vlog);
+            return EXIT_USAGE;
+        }
+        if (vrc != 0)
+            fprintf(stderr, "hexa-ctl: %s: no vision, every target PID-only (counted)\n", msg);
     }
 
     struct sigaction sa;
@@ -511,6 +570,17 @@ int main(int argc, char **argv)
             fprintf(stderr, "hexa-ctl: joint %d: PID settings rejected: %s\n", i + 1, hx_status_str(err));
             return EXIT_USAGE;
         }
+        hx_pid_config dc = hx_pid_default_config();
+        dc.kp = 0.0f;
+        dc.ki_per_s = cfg.dloop_ki_per_s;
+        dc.kd_s = 0.0f;
+        dc.dt_s = pc.dt_s;
+        dc.output_max = dc.integral_max = (float)(cfg.dloop_limit_deg / RAD2DEG);
+        dc.output_min = dc.integral_min = -dc.output_max;
+        if ((err = hx_pid_init(&dloop[i], &dc)) != HX_OK) {
+            fprintf(stderr, "hexa-ctl: [double_loop] settings rejected: %s\n", hx_status_str(err));
+            return EXIT_USAGE;
+        }
         hbn[i] = (hx_hb_node_config){cfg.nodes[i], cfg.heartbeat_timeout_ms};
     }
     hx_hb_config hbc = hx_hb_default_config();
@@ -535,9 +605,17 @@ int main(int argc, char **argv)
     bool enabled[N] = {false};
     int miss[N] = {0};
     int16_t tq_act_pm[N] = {0};
-    float theta[N] = {0}, theta_ref[N] = {0}, tau[N] = {0}, hold[N] = {0};
+    float theta[N] = {0}, theta_ref[N] = {0}, theta_des[N] = {0}, tau[N] = {0}, hold[N] = {0};
     bool have_theta[N] = {false};
-    hx_pose ref_pose = cfg.geom.home;
+    ctl_seq_out so;
+    memset(&so, 0, sizeof so);
+    so.desired = so.reference = cfg.geom.home;
+    so.point = -1;
+    uint64_t vision_sent_ns = 0;
+    enum { DESIRED_RING = 8192 }; /* 16 s at 500 Hz: longer than any measurement */
+    static hx_pose desired_ring[DESIRED_RING];
+    unsigned n_meas = 0, n_meas_failed = 0, n_meas_rejected = 0, n_meas_timeout = 0,
+             n_no_vision = 0, n_converged = 0, n_exhausted = 0;
     uint64_t phase_ns = first, motion_cycle = 0, last_sync_ns = 0;
     uint64_t cycle = 0, late_rpdo = 0;
     stat_acc st_period = {0}, st_wake = {0}, st_cycle = {0};
@@ -666,30 +744,78 @@ int main(int argc, char **argv)
 
         /* References and torques. */
         if (ph == PH_RUN) {
-            bool done;
-            hx_pose p;
             /* Fixed step: trajectory time is cycles x period, so a skipped SYNC slot
              * (or a simulator pacing the loop) never jumps the reference. */
-            int rc = traj_at((float)((double)(cycle - motion_cycle) * (double)period_ns * 1e-9), &p, &done);
+            double t_run = (double)(cycle - motion_cycle) * (double)period_ns * 1e-9;
+            ctl_vision_reply vr;
+            if (vision != NULL && ctl_vision_poll(vision, &vr)) {
+                /* compare with x_d when the pair was taken: on the helix x_d moved since */
+                if (vr.status == 0 && cycle - vr.grab_cycle < DESIRED_RING)
+                    vr.job.desired = desired_ring[vr.grab_cycle % DESIRED_RING];
+                bool ok = vr.status == 0 && vr.accepted;
+                if (vr.status != 0)
+                    n_meas_failed++;
+                else if (!vr.accepted)
+                    n_meas_rejected++;
+                else
+                    n_meas++;
+                ctl_seq_update up;
+                ctl_seq_measured(&seq, t_run, ok, &vr.job.desired, &vr.measured, &up);
+                n_converged += ok && up.step.converged;
+                n_exhausted += ok && up.step.exhausted;
+                if (vlog)
+                    log_measurement(vlog, &vr, ok, &up, t_rel(sync_ns));
+            } else if (vision != NULL && ctl_vision_busy(vision) && seq.state == CTL_SEQ_WAIT &&
+                       now - vision_sent_ns > (uint64_t)cfg.vision_timeout_ms * 1000000u) {
+                n_meas_timeout++;
+                fprintf(stderr, "hexa-ctl: t=%.6f s: no measurement within %u ms: PID-only\n",
+                        t_rel(now), cfg.vision_timeout_ms);
+                ctl_seq_update up;
+                ctl_seq_measured(&seq, t_run, false, &so.desired, &so.desired, &up);
+            }
+            ctl_seq_advance(&seq, t_run, &so);
+            desired_ring[cycle % DESIRED_RING] = so.desired;
+            if (vision != NULL)
+                ctl_vision_set_cycle(vision, cycle);
+            if (so.want_measurement) {
+                ctl_vision_job job = {cycle, so.point, seq.iteration, so.desired};
+                if (vision != NULL && ctl_vision_submit(vision, &job)) {
+                    ctl_seq_submitted(&seq);
+                    vision_sent_ns = now;
+                } else if (vision == NULL || ctl_vision_busy(vision)) {
+                    /* no camera, or one stuck on a timed-out job: this target goes without */
+                    n_no_vision++;
+                    ctl_seq_update up;
+                    ctl_seq_submitted(&seq);
+                    ctl_seq_measured(&seq, t_run, false, &so.desired, &so.desired, &up);
+                }
+            }
             float th[N];
             hx_kin_diag d;
-            if (rc == HX_OK)
-                rc = hx_kin_inverse(&cfg.geom, &p, th, &d);
+            int rc = hx_kin_inverse(&cfg.geom, &so.reference, th, &d);
             if (rc != HX_OK) {
                 if (rc == HX_EUNREACHABLE)
                     describe_ik(&d, why, sizeof why);
                 else
                     snprintf(why, sizeof why, "%s", hx_status_str(rc));
-                fault("pose (%.2f, %.2f, %.2f mm) unreachable: %s", (double)p.x_mm, (double)p.y_mm,
-                      (double)p.z_mm, why);
+                fault("pose (%.2f, %.2f, %.2f mm) unreachable: %s", (double)so.reference.x_mm,
+                      (double)so.reference.y_mm, (double)so.reference.z_mm, why);
             } else {
-                ref_pose = p;
                 memcpy(theta_ref, th, sizeof th);
             }
-            if (done)
+            if (hx_kin_inverse(&cfg.geom, &so.desired, th, NULL) == HX_OK)
+                memcpy(theta_des, th, sizeof th);
+            if (cfg.control == CTL_CONTROL_DOUBLE_PID)
+                for (int i = 0; i < N; i++) {
+                    float corr = 0.0f;
+                    if (hx_pid_step(&dloop[i], theta_ref[i], theta[i], 0.0f, &corr) == HX_OK)
+                        theta_ref[i] += corr;
+                }
+            if (so.done)
                 normal_end = true;
         } else if (ph == PH_ENABLE) {
             memcpy(theta_ref, hold, sizeof hold);
+            memcpy(theta_des, hold, sizeof hold);
         }
         for (int i = 0; i < N; i++) {
             tau[i] = 0.0f;
@@ -738,9 +864,11 @@ int main(int argc, char **argv)
             late_rpdo++;
 
         if (log) {
-            fprintf(log, "%.6f,%llu,%s,%.4f,%.4f,%.4f", t_rel(sync_ns), (unsigned long long)cycle,
-                    PHASE_NAME[ph], (double)ref_pose.x_mm, (double)ref_pose.y_mm,
-                    (double)ref_pose.z_mm);
+            fprintf(log, "%.6f,%llu,%s,%s,%d", t_rel(sync_ns), (unsigned long long)cycle,
+                    PHASE_NAME[ph], ctl_control_str(cfg.control), so.point);
+            log_pose(log, &so.desired);
+            log_pose(log, &so.reference);
+            for (int i = 0; i < N; i++) fprintf(log, ",%.5f", theta_des[i] * RAD2DEG);
             for (int i = 0; i < N; i++) fprintf(log, ",%.5f", theta_ref[i] * RAD2DEG);
             for (int i = 0; i < N; i++) fprintf(log, ",%.5f", theta[i] * RAD2DEG);
             for (int i = 0; i < N; i++) fprintf(log, ",%.5f", (double)tau[i]);
@@ -759,17 +887,19 @@ int main(int argc, char **argv)
                 hx_pose p;
                 if (hx_kin_forward(&cfg.geom, &kc, theta, NULL, &p, NULL) != HX_OK)
                     p = cfg.geom.home;
-                start_pose = p;
-                for (int i = 0; i < N; i++)
+                ctl_seq_init(&seq, &cfg, &p, hybrid, 0.0);
+                for (int i = 0; i < N; i++) {
                     hx_pid_reset(&pid[i]);
+                    hx_pid_reset(&dloop[i]);
+                }
                 ph = PH_RUN;
                 motion_cycle = cycle;
                 phase_ns = now;
                 fprintf(stderr,
-                        "hexa-ctl: t=%.6f s: all six drives in Operation enabled; %s from "
+                        "hexa-ctl: t=%.6f s: all six drives in Operation enabled; %s, %s from "
                         "(%.2f, %.2f, %.2f mm)\n",
-                        t_rel(now), ctl_mode_str(cfg.mode), (double)p.x_mm, (double)p.y_mm,
-                        (double)p.z_mm);
+                        t_rel(now), ctl_control_str(cfg.control), ctl_mode_str(cfg.mode),
+                        (double)p.x_mm, (double)p.y_mm, (double)p.z_mm);
             } else if (now - phase_ns > (uint64_t)cfg.enable_timeout_ms * 1000000u) {
                 fault("only %d of 6 drives reached Operation enabled in %u ms", n_en,
                       cfg.enable_timeout_ms);
@@ -825,10 +955,22 @@ int main(int argc, char **argv)
             (unsigned long long)late_rpdo, (unsigned)pdo_missed,
             (unsigned long long)cs.tx_frames, (unsigned long long)cs.rx_frames,
             (unsigned long long)cs.tx_queued, (unsigned long long)cs.tx_dropped);
+    if (hybrid)
+        fprintf(stderr,
+                "hexa-ctl: vision: %u measurements used, %u failed, %u rejected, %u timed out, "
+                "%u targets without a camera; %u targets converged, %u at the iteration cap; "
+                "offset now (%.3f, %.3f, %.3f mm, %.4f, %.4f, %.4f deg)\n",
+                n_meas, n_meas_failed, n_meas_rejected, n_meas_timeout, n_no_vision, n_converged,
+                n_exhausted, (double)seq.outer.offset.x_mm, (double)seq.outer.offset.y_mm,
+                (double)seq.outer.offset.z_mm, seq.outer.offset.alpha_rad * RAD2DEG,
+                seq.outer.offset.beta_rad * RAD2DEG, seq.outer.offset.gamma_rad * RAD2DEG);
+    ctl_vision_stop(vision);
     if (log) {
         fflush(log);
         fclose(log);
     }
+    if (vlog)
+        fclose(vlog);
     hx_can_close(bus);
     if (fault_count > 0) {
         if (exit_code == EXIT_DONE)

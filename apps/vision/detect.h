@@ -159,6 +159,14 @@ int hx_detector_create(const hx_detect_config *cfg, hx_detector **out);
 void hx_detector_destroy(hx_detector *det);
 
 /**
+ * @brief How many threads OpenCV may use for the whole process (its
+ *        cv::setNumThreads): 1 keeps detection and the simulated camera on
+ *        the calling thread, for a program that must leave the other cores
+ *        to a control loop.  0 or less: OpenCV's default.
+ */
+void hx_vision_set_threads(int n);
+
+/**
  * @brief Find the four markers in one image.
  * @retval HX_OK     out written for every marker (each with its own status;
  *                   HX_OK does not mean all four were found)

@@ -591,6 +591,12 @@ extern "C" int hx_detector_create(const hx_detect_config *cfg, hx_detector **out
     return HX_OK;
 }
 
+extern "C" void hx_vision_set_threads(int n)
+{
+    /* OpenCV's 0 is "run sequentially", its negative "the default" */
+    cv::setNumThreads(n == 1 ? 0 : n > 1 ? n : -1);
+}
+
 extern "C" void hx_detector_destroy(hx_detector *det)
 {
     if (det == NULL)

@@ -10,3 +10,4 @@ VISION_SRCS += apps/vision/detect_cv.cpp
 VISION_SRCS += apps/vision/calib.c
 VISION_SRCS += apps/vision/calib_cv.cpp
 VISION_SRCS += apps/vision/pipeline.c
+VISION_SRCS += apps/vision/video_cv.cpp

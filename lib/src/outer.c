@@ -10,13 +10,13 @@
 hx_outer_config hx_outer_default_config(void)
 {
     hx_outer_config c;
-    c.gain = 0.8f;
+    c.gain = 0.6f;
     c.max_step_mm = 2.0f;
     c.max_step_rad = 0.5f * DEG_F;
     c.max_offset_mm = 5.0f;
     c.max_offset_rad = 2.0f * DEG_F;
     c.tol_mm = 0.05f;
-    c.tol_rad = 0.03f * DEG_F;
+    c.tol_rad = 0.06f * DEG_F;
     c.max_iterations = 4;
     return c;
 }

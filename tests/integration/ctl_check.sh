@@ -59,7 +59,7 @@ bad_line unknown-section 3 '; c\n[vision]\nk = 1\n'
 bad_line bad-number 2 '[loop]\nrate_hz = fast\n'
 bad_line out-of-range 3 '[bus]\n\npdo_miss_limit = -1\n'
 bad_line bad-nodes 2 '[bus]\nnodes = 1,2,3,4,5\n'
-bad_line bad-mode 2 '[trajectory]\nmode = helix\n'
+bad_line bad-mode 2 '[trajectory]\nmode = spiral\n'
 bad_line not-key-value 2 '[pid]\nkp 2\n'
 bad_line unreachable-target 3 '[trajectory]\nmode = p2p\ntarget = 0,0,400,0,0,0\n'
 out=$("$CTL" --target 200,0,200,0,0,0 -i hxnosuch0 2>&1); rc=$?

@@ -39,6 +39,9 @@ test_hx_co_SRCS := tools/hx-co-src/parse.c tools/hx-co-src/decode.c
 UNIT_TESTS += ini
 UNIT_TESTS += trajectory
 UNIT_TESTS += outer
+# hexa-ctl's trajectory sequencer and outer-loop timing, without a bus.
+UNIT_TESTS += ctl_seq
+test_ctl_seq_SRCS := apps/hexa-ctl-src/sequencer.c apps/hexa-ctl-src/config.c
 # Stereo calibration (apps/vision/calib.h), detection and the pipeline:
 # linked with libhexavis_vision.a and the simulated camera.
 UNIT_TESTS += vision_calib
@@ -49,3 +52,4 @@ UNIT_TESTS += vision_pipeline
 UNIT_TESTS += sim_truth
 # The simulated camera driver (sim/camera_truth.h) on a truth object of its own.
 UNIT_TESTS += sim_camera_truth
+UNIT_TESTS += vision_video

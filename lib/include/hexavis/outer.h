@@ -41,13 +41,13 @@ extern "C" {
 
 /** Settings; hx_outer_default_config() fills them. */
 typedef struct hx_outer_config {
-    float gain;            /**< K, 0 < K <= 1, unitless; default 0.8 */
+    float gain;            /**< K, 0 < K <= 1, unitless; default 0.6 */
     float max_step_mm;     /**< per update, mm, > 0; default 2 */
     float max_step_rad;    /**< per update and angle, rad, > 0; default 0.5° */
     float max_offset_mm;   /**< |c_xyz| bound, mm, > 0; default 5 */
     float max_offset_rad;  /**< per angle of c, rad, > 0; default 2° */
     float tol_mm;          /**< convergence, position, mm, >= 0; default 0.05 */
-    float tol_rad;         /**< convergence, per angle, rad, >= 0; default 0.03° */
+    float tol_rad;         /**< convergence, per angle, rad, >= 0; default 0.06° */
     int max_iterations;    /**< updates per target, >= 1; default 4 */
 } hx_outer_config;
 

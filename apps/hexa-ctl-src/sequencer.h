@@ -1,0 +1,92 @@
+/*
+ * hexa-ctl's trajectory sequencer: the desired pose x_d(t), the reference
+ * x_r(t) = x_d(t) + c(t) handed to inverse kinematics, and, in the hybrid
+ * modes, when the outer loop wants a measurement.
+ *
+ * Time is the control loop's own fixed step (cycles x period), so a slow
+ * camera or a simulator pacing the loop never makes the reference jump.
+ *
+ * A target (the p2p target, each validation position, the start of the
+ * helix) is reached by a quintic move; then, in the hybrid modes, the outer
+ * loop iterates there (paper Figure 2): wait for the plate to settle, ask
+ * for a measurement, update c (lib/outer.h), blend the new c in over
+ * correction_s, settle, measure again, until converged, the iteration cap,
+ * or a failed measurement (the rest of that target is PID-only).  On the
+ * helix itself the loop measures whenever the camera is free and blends
+ * each update in while the plate moves.  Without vision each target simply
+ * dwells for its time.
+ */
+#ifndef HEXA_CTL_SEQUENCER_H
+#define HEXA_CTL_SEQUENCER_H
+
+#include "config.h"
+
+#include "hexavis/outer.h"
+#include "hexavis/trajectory.h"
+
+#include <stdbool.h>
+
+typedef enum ctl_seq_state {
+    CTL_SEQ_MOVE,     /* x_d moving to the next target */
+    CTL_SEQ_DWELL,    /* at a target, waiting before the first measurement (or the next target) */
+    CTL_SEQ_MEASURE,  /* a measurement is wanted */
+    CTL_SEQ_WAIT,     /* a measurement is in progress */
+    CTL_SEQ_CORRECT,  /* a new offset is being blended in, then settle */
+    CTL_SEQ_HELIX,    /* on the helix */
+    CTL_SEQ_HOLD,     /* after the last target */
+    CTL_SEQ_DONE
+} ctl_seq_state;
+
+typedef struct ctl_seq {
+    const ctl_config *cfg;
+    hx_traj_config traj;
+    bool vision;             /* the hybrid outer loop is on */
+    hx_outer outer;
+    ctl_seq_state state;
+    double t0_s;             /* start of the current state */
+    hx_pose from, to;        /* the current move of x_d */
+    double move_s;
+    int point;               /* validation position, -1 outside a sweep */
+    int iteration;           /* measurements at this target */
+    hx_pose off_from, off_to; /* the offset blend */
+    double off_t0_s;
+    bool on_helix_start;     /* the target being iterated on is the helix's start */
+    bool helix_pending;      /* on the helix: a measurement is in progress */
+} ctl_seq;
+
+/* What the sequencer gives the control loop each cycle. */
+typedef struct ctl_seq_out {
+    hx_pose desired;         /* x_d */
+    hx_pose reference;       /* x_r */
+    int point;
+    bool want_measurement;   /* submit a job now (x_d = desired) */
+    bool done;
+} ctl_seq_out;
+
+/* What a finished measurement did to the outer loop. */
+typedef struct ctl_seq_update {
+    hx_outer_step step;
+    hx_pose reference_after; /* x_r once the new offset is in */
+} ctl_seq_update;
+
+/* Start at `start` (the plate's pose when enabled) at time t_s. */
+int ctl_seq_init(ctl_seq *s, const ctl_config *cfg, const hx_pose *start, bool vision,
+                 double t_s);
+
+void ctl_seq_advance(ctl_seq *s, double t_s, ctl_seq_out *out);
+
+/* The job the control loop submitted after want_measurement. */
+void ctl_seq_submitted(ctl_seq *s);
+
+/*
+ * A measurement came back: ok with x_c measured for the x_d it was taken
+ * at; or failed (camera, detection, rejected), after which this target
+ * carries on without vision.
+ */
+void ctl_seq_measured(ctl_seq *s, double t_s, bool ok, const hx_pose *desired,
+                      const hx_pose *measured, ctl_seq_update *up);
+
+/* Every pose the sequencer will aim at, for the reachability check. */
+int ctl_seq_targets(const ctl_config *cfg, const hx_traj_config *traj, int k, hx_pose *out);
+
+#endif

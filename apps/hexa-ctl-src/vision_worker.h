@@ -1,0 +1,70 @@
+/*
+ * hexa-ctl's vision thread: the outer loop's measurements, taken beside the
+ * inner loop so that a grab or a BFO run never delays a SYNC.
+ *
+ * The control loop submits a job (what it wants measured, and when) and
+ * later polls for the reply; neither call waits for the worker: both only
+ * try the mutex, which the worker holds just to copy a job in or a reply
+ * out.  One job at a time: a submit while one is in flight is refused.
+ */
+#ifndef HEXA_CTL_VISION_WORKER_H
+#define HEXA_CTL_VISION_WORKER_H
+
+#include "config.h"
+
+#include "hexavis/pose.h"
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+typedef struct ctl_vision_job {
+    uint64_t cycle;      /* controller cycle when the images were asked for */
+    int point;           /* validation position, -1 outside a sweep */
+    int iteration;       /* outer-loop iteration at this target, from 0 */
+    hx_pose desired;     /* x_d at that cycle */
+} ctl_vision_job;
+
+typedef struct ctl_vision_reply {
+    ctl_vision_job job;
+    uint64_t grab_cycle; /* controller cycle when the pair was exposed (the grab began) */
+    int status;          /* 0, or the failing call's negative code */
+    char reason[240];    /* "" on success: else the stage, the marker and why */
+    hx_pose raw;         /* plate pose from raw triangulation, robot frame */
+    hx_pose measured;    /* after the adjustment: x_c */
+    float j_raw, j_adj;  /* the paper's J (eq. 11) before / after */
+    bool accepted;       /* BFO acceptance, or the rigid fit converged */
+    double t_adjust_ms;  /* the adjustment alone */
+    double t_total_ms;   /* grab to pose */
+} ctl_vision_reply;
+
+typedef struct ctl_vision ctl_vision;
+
+enum { CTL_VISION_ECAMERA = -1, CTL_VISION_ECONFIG = -2 };
+
+/*
+ * Open the camera, load the calibration and pipeline settings, create the
+ * pipeline and the video (when configured) and start the thread.  Returns
+ * 0; CTL_VISION_ECAMERA when the camera cannot be used (the loop can run
+ * PID-only); CTL_VISION_ECONFIG when a settings, calibration or video file
+ * is wrong.  msg says what failed and where.
+ */
+int ctl_vision_start(const ctl_config *cfg, ctl_vision **out, char *msg, size_t msg_size);
+
+/* Hand a job to the worker; false if one is still in flight. */
+bool ctl_vision_submit(ctl_vision *v, const ctl_vision_job *job);
+
+/* The reply of the last job, once, if it is done; never waits. */
+bool ctl_vision_poll(ctl_vision *v, ctl_vision_reply *out);
+
+/* The control loop's cycle count, read by the worker when a pair arrives
+ * (so that a measurement is matched to x_d at the time it was taken). */
+void ctl_vision_set_cycle(ctl_vision *v, uint64_t cycle);
+
+/* True while a submitted job has not been polled back. */
+bool ctl_vision_busy(const ctl_vision *v);
+
+/* Stop the thread (after the job in hand), close everything; v may be NULL. */
+void ctl_vision_stop(ctl_vision *v);
+
+#endif
