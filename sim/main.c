@@ -59,6 +59,8 @@ typedef struct sim {
     const hx_clock *clk;
     hx_truth_writer truth;
     bool truth_open;
+    FILE *csv;            /* the truth CSV (--truth-csv), written as csv_tmp */
+    char csv_tmp[HX_SIM_PATH_MAX + 8];
     uint64_t steps;
     uint64_t sim_ns;      /* simulated time: steps x step */
     uint64_t t0_mono_ns;
@@ -94,6 +96,8 @@ static void usage(FILE *out)
             "                          (default " HX_TRUTH_DEFAULT_NAME ")\n"
             "      --truth-every N     publish every N-th physics step (default 1)\n"
             "      --no-truth          do not publish the ground truth\n"
+            "      --truth-csv FILE    also write the truth as CSV, one row per SYNC\n"
+            "                          received (see below; default none)\n"
             "      --fault SPEC        inject a fault, repeatable:\n"
             "                          NODE:KIND[@WHEN][:CODE]\n"
             "                          KIND emcy (CiA 402 fault, EMCY CODE, default\n"
@@ -114,16 +118,32 @@ static void usage(FILE *out)
             "frames (NMT, SDO) are answered at once without advancing time.\n"
             "Fault and die times are simulated ms in both modes.\n"
             "\n"
+            "Truth CSV (--truth-csv, [truth] csv): the header line\n"
+            "  sync,sim_t_s,x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg,arm1_deg..arm6_deg,\n"
+            "  motor1_deg..motor6_deg,pose_valid\n"
+            "then row k (k = 0 for the first SYNC received) holds the true state at SYNC\n"
+            "k: the state whose encoder counts the drives' TPDOs answering that SYNC\n"
+            "carry (lockstep: before its steps_per_sync physics steps, sim_t_s = k x\n"
+            "steps_per_sync x step; realtime: the last physics step done when the SYNC\n"
+            "was read, sim_t_s its simulated time, so two SYNCs read together get the\n"
+            "same state).  Plate pose in {O} (Z-Y-X Euler), true arm angles after the\n"
+            "gearbox, motor shaft angles divided by the gear ratio (what 0x6064 counts,\n"
+            "floor(motor_deg / 360 x encoder_counts_per_rev x gear_ratio)); pose_valid 0\n"
+            "when forward kinematics failed in the last step.  Written as FILE.part,\n"
+            "renamed to FILE when the simulator stops (SIGTERM/SIGINT or an error; not\n"
+            "after --die-after-ms, which leaves FILE.part).\n"
+            "\n"
             "Once the bus is open and the boot-ups are sent, one line goes to stdout:\n"
             "  " PROG ": ready, nodes 1,2,3,4,5,6 on vcan0, lockstep\n"
             "SIGTERM/SIGINT stop it (status 0); SIGUSR1/SIGUSR2 trigger the faults\n"
-            "configured for them.  Exit status: 0 stopped, 1 runtime error, 2 bad\n"
-            "configuration or usage.\n");
+            "configured for them.  Exit status: 0 stopped, 1 runtime error (a truth CSV\n"
+            "write failing too), 2 bad configuration or usage (a truth CSV that cannot\n"
+            "be created too).\n");
 }
 
 enum {
     OPT_NODES = 256, OPT_MODE, OPT_STEP, OPT_SPS, OPT_SEED, OPT_RATED, OPT_TRUTH,
-    OPT_TRUTH_EVERY, OPT_NO_TRUTH, OPT_FAULT, OPT_DIE
+    OPT_TRUTH_EVERY, OPT_NO_TRUTH, OPT_TRUTH_CSV, OPT_FAULT, OPT_DIE
 };
 static const struct option long_opts[] = {
     {"config", required_argument, NULL, 'c'},
@@ -137,6 +157,7 @@ static const struct option long_opts[] = {
     {"truth", required_argument, NULL, OPT_TRUTH},
     {"truth-every", required_argument, NULL, OPT_TRUTH_EVERY},
     {"no-truth", no_argument, NULL, OPT_NO_TRUTH},
+    {"truth-csv", required_argument, NULL, OPT_TRUTH_CSV},
     {"fault", required_argument, NULL, OPT_FAULT},
     {"die-after-ms", required_argument, NULL, OPT_DIE},
     {"verbose", no_argument, NULL, 'v'},
@@ -253,6 +274,12 @@ static int configure(hx_sim_config *c, int argc, char **argv)
             c->truth_every = (uint32_t)u;
             break;
         case OPT_NO_TRUTH: c->truth = false; break;
+        case OPT_TRUTH_CSV:
+            if (optarg[0] == '\0' || strlen(optarg) >= sizeof c->truth_csv)
+                return bad_usage("--truth-csv '%s' must be a file name of 1..255 characters",
+                                 optarg);
+            snprintf(c->truth_csv, sizeof c->truth_csv, "%s", optarg);
+            break;
         case OPT_FAULT:
             if (c->n_faults >= HX_SIM_FAULTS_MAX)
                 return bad_usage("too many faults (at most 16), at '%s'", optarg);
@@ -298,10 +325,40 @@ static void sdo_abort_reply(sim *s, const sim_node *n, const hx_can_frame *req)
     send_frame(s, &f);
 }
 
+static bool is_sync(const sim *s, const hx_can_frame *f)
+{
+    return hx_co_frame_is_sff_data(f) && f->dlc <= 1u &&
+           f->id == (s->nodes[0].drive.cob_id_sync & HX_CAN_SFF_MASK);
+}
+
+/* One row of the truth CSV: the state now, which the drives' next
+ * process() reports in the TPDOs of the SYNC just received. */
+static void csv_row(sim *s)
+{
+    hx_dyn_state st;
+    hx_dyn_get_state(s->dyn, &st);
+    const double deg = 57.29577951308232;
+    fprintf(s->csv, "%llu,%.6f,%.5f,%.5f,%.5f,%.6f,%.6f,%.6f", (unsigned long long)s->syncs,
+            (double)s->sim_ns * 1e-9, (double)st.plate.x_mm, (double)st.plate.y_mm,
+            (double)st.plate.z_mm, st.plate.alpha_rad * deg, st.plate.beta_rad * deg,
+            st.plate.gamma_rad * deg);
+    for (int i = 0; i < HX_DYN_ARMS; i++)
+        fprintf(s->csv, ",%.7f", st.arm_rad[i] * deg);
+    for (int i = 0; i < HX_DYN_ARMS; i++)
+        fprintf(s->csv, ",%.7f", st.motor_rad[i] * deg / (double)s->cfg.dyn.gear_ratio);
+    fprintf(s->csv, ",%d\n", st.plate_ok ? 1 : 0);
+}
+
 /* Every node sees every frame and keeps what its COB-IDs address (NMT and
- * SYNC are for all of them). */
+ * SYNC are for all of them).  A SYNC is counted and, with a truth CSV,
+ * logged with the state the drives will report for it. */
 static void route(sim *s, const hx_can_frame *f)
 {
+    if (is_sync(s, f)) {
+        if (s->csv != NULL)
+            csv_row(s);
+        s->syncs++;
+    }
     for (int i = 0; i < HX_SIM_NODES; i++) {
         sim_node *n = &s->nodes[i];
         if (n->silent)
@@ -313,12 +370,6 @@ static void route(sim *s, const hx_can_frame *f)
         }
         hx_drive_rx(&n->drive, f);
     }
-}
-
-static bool is_sync(const sim *s, const hx_can_frame *f)
-{
-    return hx_co_frame_is_sff_data(f) && f->dlc <= 1u &&
-           f->id == (s->nodes[0].drive.cob_id_sync & HX_CAN_SFF_MASK);
 }
 
 /* ---- drives and physics ---- */
@@ -404,6 +455,8 @@ static void check_faults(sim *s)
             activate(s, k);
     }
     if (s->cfg.die_after_ms != 0 && s->sim_ns >= s->cfg.die_after_ms * 1000000u) {
+        if (s->csv != NULL)
+            fflush(s->csv); /* FILE.part up to here, for a post-mortem */
         fflush(stdout);
         fflush(stderr);
         raise(SIGKILL);
@@ -519,7 +572,6 @@ static int run_lockstep(sim *s)
         }
         route(s, &f);
         if (is_sync(s, &f)) {
-            s->syncs++;
             for (uint32_t k = 0; k < s->cfg.steps_per_sync; k++)
                 if (tick(s) != 0)
                     return 1;
@@ -529,6 +581,46 @@ static int run_lockstep(sim *s)
         }
     }
     return 0;
+}
+
+/* ---- the truth CSV ---- */
+
+static int csv_open(sim *s)
+{
+    static char buf[1 << 20];
+    snprintf(s->csv_tmp, sizeof s->csv_tmp, "%s.part", s->cfg.truth_csv);
+    s->csv = fopen(s->csv_tmp, "w");
+    if (s->csv == NULL) {
+        fprintf(stderr, PROG ": cannot create the truth CSV %s (as %s): %s\n",
+                s->cfg.truth_csv, s->csv_tmp, strerror(errno));
+        return -1;
+    }
+    setvbuf(s->csv, buf, _IOFBF, sizeof buf);
+    fputs("sync,sim_t_s,x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg", s->csv);
+    for (int i = 1; i <= HX_DYN_ARMS; i++)
+        fprintf(s->csv, ",arm%d_deg", i);
+    for (int i = 1; i <= HX_DYN_ARMS; i++)
+        fprintf(s->csv, ",motor%d_deg", i);
+    fputs(",pose_valid\n", s->csv);
+    return 0;
+}
+
+/* Flush and close; keep: rename to the final name, else remove.  0, or -1
+ * (reported) when a write failed. */
+static int csv_close(sim *s, bool keep)
+{
+    if (s->csv == NULL)
+        return 0;
+    bool bad = ferror(s->csv) != 0;
+    bad |= fclose(s->csv) != 0;
+    s->csv = NULL;
+    if (keep && !bad && rename(s->csv_tmp, s->cfg.truth_csv) == 0)
+        return 0;
+    if (keep)
+        fprintf(stderr, PROG ": truth CSV %s: %s\n", bad ? s->csv_tmp : s->cfg.truth_csv,
+                bad ? "write failed" : strerror(errno));
+    remove(s->csv_tmp);
+    return keep ? -1 : 0;
 }
 
 int main(int argc, char **argv)
@@ -544,11 +636,17 @@ int main(int argc, char **argv)
         fprintf(stderr, PROG ": dynamics settings rejected: %s\n", hx_status_str(rc));
         return 2;
     }
+    if (c->truth_csv[0] != '\0' && csv_open(s) != 0) {
+        hx_dyn_destroy(s->dyn);
+        return 2;
+    }
     for (int i = 0; i < HX_SIM_NODES; i++) {
         hx_drive_config dc = hx_drive_default_config((uint8_t)c->node_ids[i]);
         s->nodes[i].id = c->node_ids[i];
         if (hx_drive_init(&s->nodes[i].drive, &dc) != HX_OK) {
             fprintf(stderr, PROG ": drive %d cannot be built\n", c->node_ids[i]);
+            csv_close(s, false);
+            hx_dyn_destroy(s->dyn);
             return 1;
         }
     }
@@ -568,6 +666,7 @@ int main(int argc, char **argv)
     if (rc != 0) {
         char buf[200];
         fprintf(stderr, PROG ": %s\n", hx_can_socketcan_strerror(rc, c->iface, buf, sizeof buf));
+        csv_close(s, false);
         hx_dyn_destroy(s->dyn);
         return 1;
     }
@@ -577,6 +676,7 @@ int main(int argc, char **argv)
             fprintf(stderr, PROG ": cannot create the ground truth %s: %s\n", c->truth_name,
                     strerror(-rc));
             hx_can_close(s->can);
+            csv_close(s, false);
             hx_dyn_destroy(s->dyn);
             return 1;
         }
@@ -606,6 +706,8 @@ int main(int argc, char **argv)
     hx_can_close(s->can);
     if (s->truth_open)
         hx_truth_writer_close(&s->truth);
+    if (csv_close(s, true) != 0 && rc == 0)
+        rc = 1;
     hx_dyn_destroy(s->dyn);
     return rc;
 }

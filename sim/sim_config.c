@@ -153,7 +153,9 @@ bad:
 
 /* ---- the INI keys ---- */
 
-typedef enum { K_FLOAT, K_INT, K_U32, K_U64, K_BOOL, K_STR16, K_STR64, K_NODES, K_MODE } key_type;
+typedef enum {
+    K_FLOAT, K_INT, K_U32, K_U64, K_BOOL, K_STR16, K_STR64, K_PATH, K_NODES, K_MODE
+} key_type;
 
 typedef struct key_def {
     const char *section, *key;
@@ -178,6 +180,7 @@ static const key_def keys[] = {
     {"truth", "enabled", K_BOOL, C(truth)},
     {"truth", "name", K_STR64, C(truth_name)},
     {"truth", "every", K_U32, C(truth_every)},
+    {"truth", "csv", K_PATH, C(truth_csv)},
     {"dynamics", "max_substep_s", K_FLOAT, D(max_substep_s)},
     {"dynamics", "velocity_iterations", K_INT, D(velocity_iterations)},
     {"dynamics", "position_iterations", K_INT, D(position_iterations)},
@@ -277,6 +280,13 @@ static int set_key(hx_sim_config *c, const key_def *k, const char *v, char *why,
         memcpy(p, v, strlen(v) + 1u);
         return 0;
     }
+    case K_PATH: /* may be empty: none */
+        if (strlen(v) >= HX_SIM_PATH_MAX) {
+            msg(why, n, "'%s' is longer than %d characters", v, HX_SIM_PATH_MAX - 1);
+            return -1;
+        }
+        memcpy(p, v, strlen(v) + 1u);
+        return 0;
     case K_NODES:
         if (hx_sim_parse_nodes(v, c->node_ids) != 0) {
             msg(why, n, "'%s' is not six distinct node-IDs 1..127 separated by commas", v);

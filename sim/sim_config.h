@@ -15,6 +15,7 @@
 #define HX_SIM_NODES HX_DYN_ARMS /* one drive per arm */
 #define HX_SIM_FAULTS_MAX 16
 #define HX_SIM_ERR_MAX 320
+#define HX_SIM_PATH_MAX 256 /* truth_csv, with the terminating NUL */
 
 typedef enum hx_sim_mode { HX_SIM_REALTIME = 0, HX_SIM_LOCKSTEP = 1 } hx_sim_mode;
 
@@ -53,6 +54,7 @@ typedef struct hx_sim_config {
     char truth_name[64];            /* shm name; default HX_TRUTH_DEFAULT_NAME */
     bool truth;                     /* publish the ground truth; default true */
     uint32_t truth_every;           /* publish every n-th step; default 1 */
+    char truth_csv[HX_SIM_PATH_MAX]; /* one CSV row of the truth per SYNC; "": none */
     uint64_t die_after_ms;          /* SIGKILL itself at this simulated ms; 0: never */
     bool verbose;                   /* log faults and overruns on stderr; default false */
     hx_dyn_config dyn;              /* hx_dyn_default_config(), seed from `seed` */
