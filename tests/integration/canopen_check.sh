@@ -116,7 +116,9 @@ coproc PEER { exec "$PY" -u tests/integration/canopen_peer.py --iface "$IFACE" -
 peer_pid=$PEER_PID
 ready=
 # Python starts slowly in the emulated guest; 60 s only bounds a failure.
-while read -r -t 60 -u "${PEER[0]}" line; do
+# Python and the canopen package take tens of seconds to start in an
+# emulated guest (more on a loaded machine): a generous bound, not a pause.
+while read -r -t 240 -u "${PEER[0]}" line; do
     case $line in "canopen_peer: ready"*) ready=$line; break ;; esac
 done
 if [ -z "$ready" ]; then

@@ -5,7 +5,7 @@
 #
 # The simulator runs in LOCKSTEP (physics per SYNC received, 2 x 1 ms steps per
 # 2 ms SYNC): the QEMU guest these checks run in emulates its CPU and cannot
-# run the Box2D model in real time (about a third of it), so in realtime mode
+# run the Box2D model in real time (about half of it, more on a loaded machine), so in realtime mode
 # the plant would lag the controller's fixed step unpredictably.  In lockstep
 # simulated time is exactly SYNCs x 2 ms, and hexa-ctl's tpdo_wait_ms lets the
 # sim pace the loop (hexa-ctl's trajectory time is cycles x period).  Timing
@@ -156,13 +156,22 @@ else
 fi
 
 # ---- 6. SIGINT -----------------------------------------------------------------
-# The motion lasts 20 s of simulated time, the signal comes after 2 s of the
-# guest's: it lands in the motion (checked from the output, not assumed).
+# The motion lasts 20 s of simulated time; the signal goes as soon as hexa-ctl
+# says the drives are enabled and the motion began (its stderr read line by
+# line), so it lands in the motion whatever the guest's speed.
 if start_sim; then
-    timeout --preserve-status -s INT 2 "$CTL" -c "$CFG" -i "$IFACE" --target $TARGET --duration 20 --log "$TMP/int.csv" 2>"$TMP/int.err"; rc=$?
+    coproc CTLP { exec "$CTL" -c "$CFG" -i "$IFACE" --target $TARGET --duration 20 --log "$TMP/int.csv" 2>&1; }
+    ctl_pid=$CTLP_PID
+    : >"$TMP/int.err"
+    while IFS= read -r -t 120 -u "${CTLP[0]}" line; do
+        printf '%s\n' "$line" >>"$TMP/int.err"
+        case $line in *"Operation enabled; "*) kill -INT "$ctl_pid"; break ;; esac
+    done
+    cat <&"${CTLP[0]}" >>"$TMP/int.err"
+    wait "$ctl_pid"; rc=$?
     stop_sim
     grep -E 'SIGINT|exit' "$TMP/int.err"
-    if [ $rc -eq 0 ] && grep -q 'Operation enabled; p2p' "$TMP/int.err" &&
+    if [ $rc -eq 0 ] && grep -q 'Operation enabled; pid, p2p' "$TMP/int.err" &&
        grep -q 'SIGINT: quick stop on every drive' "$TMP/int.err" &&
        [ "$(grep -cE 'arm [1-6]\): (Quick stop active|Switch on disabled)' "$TMP/int.err")" -eq 6 ]; then
         ok "SIGINT during the motion: six drives quick-stopped, exit 0"
