@@ -13,7 +13,9 @@
 #
 # 1. --help, the shipped apps/hexa-ctl.ini, bad lines (FILE:LINE:, status 2),
 #    an unreachable target (status 2, the arm and the reason).
-# 2. Point to point: exit 0; from the CSV, at the end of the settle time every
+# 2. Point to point: exit 0; the candump trace of the run decodes with the DBC
+#    and its PDOs are the positions and torques the CSV logged
+#    (trace_vs_log.py); from the CSV, at the end of the settle time every
 #    joint is within TOL_DEG of its reference theta_r (hexa-ctl's
 #    hx_kin_inverse of the target), the reference moved by more than 1 deg, and
 #    no cycle exceeded the following-error limit.
@@ -33,10 +35,11 @@ IFACE=${2:-${VCAN_IFACE:-vcan0}}
 SIM=$B/sim/hexa-sim
 CTL=$B/apps/hexa-ctl
 TOL_DEG=0.1
+. tests/support/candump.sh
 passed=0 failed=0
 TMP=$(mktemp -d)
 SIM_PID=
-cleanup() { [ -n "$SIM_PID" ] && kill "$SIM_PID" 2>/dev/null; rm -rf "$TMP"; }
+cleanup() { [ -n "$SIM_PID" ] && kill "$SIM_PID" 2>/dev/null; candump_stop; rm -rf "$TMP"; }
 trap cleanup EXIT
 
 ok() { passed=$((passed + 1)); echo "PASS $*"; }
@@ -85,8 +88,16 @@ stop_sim() { [ -n "$SIM_PID" ] && { kill "$SIM_PID" 2>/dev/null; wait "$SIM_PID"
 
 # ---- 2. point to point -------------------------------------------------------
 if start_sim; then
+    candump_start "$TMP/p2p.log" "$IFACE" || bad "p2p: candump never showed its marker frame"
     "$CTL" -c "$CFG" -i "$IFACE" --target $TARGET --duration 1.5 --settle 1.5 --log "$TMP/p2p.csv" 2>"$TMP/p2p.err"; rc=$?
+    candump_stop
     stop_sim
+    # the recorded trace, decoded with the DBC by cantools, against the CSV
+    res=$(build/venv/bin/python3 tests/integration/trace_vs_log.py tools/can/hexavis-drives.dbc \
+          "$TMP/p2p.log" "$TMP/p2p.csv" 0.32 2>&1)
+    printf '%s\n' "$res"
+    passed=$((passed + $(grep -c '^PASS' <<<"$res"))); failed=$((failed + $(grep -c '^FAIL' <<<"$res")))
+    grep -q '^trace: ' <<<"$res" || bad "trace_vs_log printed no summary: $res"
     grep -E 'FAULT|timing|exit' "$TMP/p2p.err"
     if [ $rc -eq 0 ]; then ok "p2p run: exit 0"; else bad "p2p run: exit $rc: $(tail -n1 "$TMP/p2p.err")"; fi
     res=$(python3 - "$TMP/p2p.csv" "$TOL_DEG" <<'PY'
