@@ -208,6 +208,18 @@ bench:
 	$(MAKE) VARIANT=release benches
 	@for b in $(BENCHES:%=$(O)/release/tests/bench/bench_%); do $$b || exit 1; done
 
+# The whole simulated loop on a vcan bus (tools/demo --help): the Debian
+# packages, the release programs, then every control mode on the validation
+# positions and the helix; tools/demo names the results folder at the end.
+# DEMO_ARGS go to tools/demo; by default the quick profile on 12 of the
+# validation heights (DEMO_ARGS= runs the paper's 60 at the shipped times).
+DEMO_ARGS ?= --quick --sweep-count 12
+.PHONY: demo
+demo:
+	tools/setup-deps
+	$(MAKE) VARIANT=release programs
+	tools/demo --build $(O)/release --out results/demo-$$(date -u +%Y%m%dT%H%M%SZ) $(DEMO_ARGS)
+
 cross:
 	$(MAKE) VARIANT=cross lib
 	tools/cross-report $(O)/cross $(LIB_SRCS)

@@ -42,7 +42,7 @@ void ctl_config_default(ctl_config *c)
     c->sweep_count = 60;
     c->sweep_move_s = 0.3f;
     c->sweep_dwell_s = 0.2f;
-    c->helix_s = 8.0f;
+    c->helix_s = 16.0f;
     c->helix_radius_mm = 40.0f;
     c->helix_height_mm = 60.0f;
     c->helix_turns = 2.0f;
