@@ -39,9 +39,9 @@ fail() { echo "FAIL $*"; failed=$((failed + 1)); }
 finish() { echo "dbc: $passed passed, $failed failed"; [ "$failed" -eq 0 ]; exit; }
 
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/dbc_trace.XXXXXX")
-dump_pid=
+. tests/support/candump.sh
 cleanup() {
-    if [ -n "$dump_pid" ]; then kill "$dump_pid" 2>/dev/null; wait "$dump_pid" 2>/dev/null; fi
+    candump_stop
     rm -rf "$tmp"
 }
 trap cleanup EXIT
@@ -100,42 +100,16 @@ EXPECTED='000 NMT Command=ResetCommunication NodeId=0
 000 NMT Command=ResetNode NodeId=5
 705 Heartbeat_Drive5 NMTState=BootUp'
 
-# start_dump: candump -L on IFACE into a FIFO read on fd 3; returns once
-# candump has shown a marker frame (a new marker every 0.5 s, 40 at most).
-start_dump() {
-    rm -f "$tmp/fifo"
-    mkfifo "$tmp/fifo"
-    candump -L "$IFACE" >"$tmp/fifo" &
-    dump_pid=$!
-    exec 3<"$tmp/fifo"
-    local i line
-    for ((i = 0; i < 40; i++)); do
-        cansend "$IFACE" "$(printf '7FF#5A%02X' "$i")" || return 1
-        while read -r -t 0.5 -u 3 line; do
-            case $line in *" 7FF#"*) return 0 ;; esac
-        done
-    done
-    return 1
-}
+# The markers of the shared recorder are dropped from the logs compared here.
+start_dump() { candump_start "$tmp/raw.log" "$IFACE"; }
 
-# stop_dump FILE: send the end marker, keep what candump printed before it
-# (markers dropped) in FILE, stop candump.
+# stop_dump FILE: send the end marker and stop candump; FILE gets what it
+# recorded before the marker, markers dropped.  1 when the end marker is
+# missing from the recording.
 stop_dump() {
-    local line ok=1
-    : >"$1"
-    cansend "$IFACE" 7FE#E0
-    while read -r -t 10 -u 3 line; do
-        case $line in
-            *" 7FE#"*) ok=0; break ;;
-            *" 7FF#"*) ;;
-            *) printf '%s\n' "$line" >>"$1" ;;
-        esac
-    done
-    kill "$dump_pid" 2>/dev/null
-    wait "$dump_pid" 2>/dev/null
-    dump_pid=
-    exec 3<&-
-    return $ok
+    candump_stop
+    grep -v -e " $IFACE 7FF#" -e " $IFACE 7FE#" "$tmp/raw.log" >"$1"
+    grep -q " $IFACE 7FE#" "$tmp/raw.log"
 }
 
 # check_decode NAME LOG [NAME LOG]...: `cantools decode` of every LOG (one
