@@ -180,9 +180,7 @@ void ctl_seq_advance(ctl_seq *s, double t_s, ctl_seq_out *out)
         break;
     }
     hx_pose off = offset_at(s, t_s);
-    hx_outer probe = s->outer;
-    probe.offset = off;
-    hx_outer_reference(&probe, &out->desired, &out->reference);
+    hx_outer_reference_with(&off, &out->desired, &out->reference);
     out->point = s->point;
 }
 

@@ -126,12 +126,18 @@ int hx_outer_update(hx_outer *o, const hx_pose *desired, const hx_pose *measured
     return HX_OK;
 }
 
+void hx_outer_reference_with(const hx_pose *offset, const hx_pose *desired,
+                             hx_pose *reference)
+{
+    reference->x_mm = desired->x_mm + offset->x_mm;
+    reference->y_mm = desired->y_mm + offset->y_mm;
+    reference->z_mm = desired->z_mm + offset->z_mm;
+    reference->alpha_rad = desired->alpha_rad + offset->alpha_rad;
+    reference->beta_rad = desired->beta_rad + offset->beta_rad;
+    reference->gamma_rad = desired->gamma_rad + offset->gamma_rad;
+}
+
 void hx_outer_reference(const hx_outer *o, const hx_pose *desired, hx_pose *reference)
 {
-    reference->x_mm = desired->x_mm + o->offset.x_mm;
-    reference->y_mm = desired->y_mm + o->offset.y_mm;
-    reference->z_mm = desired->z_mm + o->offset.z_mm;
-    reference->alpha_rad = desired->alpha_rad + o->offset.alpha_rad;
-    reference->beta_rad = desired->beta_rad + o->offset.beta_rad;
-    reference->gamma_rad = desired->gamma_rad + o->offset.gamma_rad;
+    hx_outer_reference_with(&o->offset, desired, reference);
 }

@@ -51,6 +51,16 @@ static void step_is_gain_times_error(void **state)
     hx_assert_near(r.z_mm, 200.5, 1e-4);
     hx_assert_near(r.alpha_rad, 4.9 * DEG, 1e-6);
     assert_int_equal(o.iterations, 1);
+    /* Any other offset, the loop's own left alone. */
+    hx_pose c = pose(1.0f, -2.0f, 0.5f, 0.0, 0.3, -0.2);
+    hx_outer_reference_with(&c, &d, &r);
+    hx_assert_near(r.x_mm, 11.0, 1e-4);
+    hx_assert_near(r.y_mm, -7.0, 1e-4);
+    hx_assert_near(r.z_mm, 200.5, 1e-4);
+    hx_assert_near(r.alpha_rad, 5.0 * DEG, 1e-6);
+    hx_assert_near(r.beta_rad, 0.3 * DEG, 1e-6);
+    hx_assert_near(r.gamma_rad, -0.2 * DEG, 1e-6);
+    hx_assert_near(o.offset.x_mm, -0.2, 1e-5);
 }
 
 static void steps_and_offset_are_bounded(void **state)

@@ -101,6 +101,11 @@ int hx_outer_update(hx_outer *o, const hx_pose *desired, const hx_pose *measured
 /** @brief x_r = x_d + c. */
 void hx_outer_reference(const hx_outer *o, const hx_pose *desired, hx_pose *reference);
 
+/** @brief x_r = x_d + offset, for an offset other than the loop's own (one
+ *         being blended in, say); hx_outer_reference() is this with o->offset. */
+void hx_outer_reference_with(const hx_pose *offset, const hx_pose *desired,
+                             hx_pose *reference);
+
 #ifdef __cplusplus
 }
 #endif
