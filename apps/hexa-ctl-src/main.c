@@ -803,7 +803,8 @@ int main(int argc, char **argv)
             } else {
                 memcpy(theta_ref, th, sizeof th);
             }
-            if (hx_kin_inverse(&cfg.geom, &so.desired, th, NULL) == HX_OK)
+            /* IK(x_d) is only logged, so it is only computed for the log. */
+            if (log != NULL && hx_kin_inverse(&cfg.geom, &so.desired, th, NULL) == HX_OK)
                 memcpy(theta_des, th, sizeof th);
             if (cfg.control == CTL_CONTROL_DOUBLE_PID)
                 for (int i = 0; i < N; i++) {

@@ -220,7 +220,7 @@ int ctl_vision_start(const ctl_config *cfg, ctl_vision **out, char *msg, size_t 
     if (cfg->video_path[0] != '\0' &&
         (rc = hx_video_open(cfg->video_path, fmt.width_px, fmt.height_px, 10.0, &v->video)) != 0) {
         snprintf(msg, msg_size, "[vision] video: cannot write %s (%s)", cfg->video_path,
-                 hx_status_str(rc));
+                 hx_video_status_str(rc));
         goto fail;
     }
     status = CTL_VISION_ECAMERA;

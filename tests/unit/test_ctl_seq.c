@@ -93,15 +93,23 @@ static run_log run(ctl_seq *s, int latency, bool camera_fails)
     return lg;
 }
 
+/* A sequencer started at the home pose (with or without a camera), run to
+ * its end. */
+static run_log start_and_run(ctl_seq *s, const ctl_config *c, bool vision, int latency,
+                             bool camera_fails)
+{
+    hx_pose start = c->geom.home;
+    assert_int_equal(ctl_seq_init(s, c, &start, vision, 0.0), HX_OK);
+    return run(s, latency, camera_fails);
+}
+
 static void p2p_without_vision_is_move_then_settle(void **state)
 {
     (void)state;
     ctl_config c = config(CTL_MODE_P2P);
     c.target.x_mm = 10.0f;
-    hx_pose start = c.geom.home;
     ctl_seq s;
-    assert_int_equal(ctl_seq_init(&s, &c, &start, false, 0.0), HX_OK);
-    run_log lg = run(&s, 5, false);
+    run_log lg = start_and_run(&s, &c, false, 5, false);
     assert_int_equal(lg.measurements, 0);
     hx_assert_near(lg.done_s, c.duration_s + c.settle_s, 2 * DT);
     hx_assert_near(lg.last_reference.x_mm, 10.0, 1e-5); /* no offset without vision */
@@ -112,10 +120,8 @@ static void p2p_hybrid_cancels_the_bias(void **state)
     (void)state;
     ctl_config c = config(CTL_MODE_P2P);
     c.target.x_mm = 10.0f;
-    hx_pose start = c.geom.home;
     ctl_seq s;
-    assert_int_equal(ctl_seq_init(&s, &c, &start, true, 0.0), HX_OK);
-    run_log lg = run(&s, 20, false);
+    run_log lg = start_and_run(&s, &c, true, 20, false);
     /* first request: after the move and the settle time */
     hx_assert_near(lg.first_request_s, c.duration_s + c.outer_settle_s, 2 * DT);
     /* bias |(0.6, 0, -0.8)| = 1 mm, K 0.8: residuals 0.2, 0.04 mm: the third
@@ -138,10 +144,8 @@ static void sweep_visits_every_point_in_order(void **state)
     (void)state;
     ctl_config c = config(CTL_MODE_SWEEP);
     c.sweep_count = 5;
-    hx_pose start = c.geom.home;
     ctl_seq s;
-    assert_int_equal(ctl_seq_init(&s, &c, &start, true, 0.0), HX_OK);
-    run_log lg = run(&s, 3, false);
+    run_log lg = start_and_run(&s, &c, true, 3, false);
     assert_true(lg.points_in_order);
     assert_int_equal(lg.points_seen, 5);
     assert_int_equal(lg.last_point, 4);
@@ -155,10 +159,8 @@ static void failed_camera_leaves_each_target_pid_only(void **state)
     (void)state;
     ctl_config c = config(CTL_MODE_SWEEP);
     c.sweep_count = 4;
-    hx_pose start = c.geom.home;
     ctl_seq s;
-    assert_int_equal(ctl_seq_init(&s, &c, &start, true, 0.0), HX_OK);
-    run_log lg = run(&s, 3, true);
+    run_log lg = start_and_run(&s, &c, true, 3, true);
     assert_int_equal(lg.measurements, 4); /* one try per point, then on */
     hx_assert_near(s.outer.offset.x_mm, 0.0, 0.0);
     assert_int_equal(lg.last_point, 3);
@@ -169,10 +171,8 @@ static void helix_runs_its_time_and_ends_at_its_top(void **state)
     (void)state;
     ctl_config c = config(CTL_MODE_HELIX);
     c.helix_s = 2.0f;
-    hx_pose start = c.geom.home;
     ctl_seq s;
-    assert_int_equal(ctl_seq_init(&s, &c, &start, false, 0.0), HX_OK);
-    run_log lg = run(&s, 3, false);
+    run_log lg = start_and_run(&s, &c, false, 3, false);
     hx_assert_near(lg.done_s, c.duration_s + c.helix_s + c.settle_s, 2 * DT);
     hx_pose top;
     assert_int_equal(hx_traj_helix(&s.traj, 1.0f, &top), HX_OK);
@@ -185,10 +185,8 @@ static void helix_hybrid_measures_while_moving(void **state)
     (void)state;
     ctl_config c = config(CTL_MODE_HELIX);
     c.helix_s = 2.0f;
-    hx_pose start = c.geom.home;
     ctl_seq s;
-    assert_int_equal(ctl_seq_init(&s, &c, &start, true, 0.0), HX_OK);
-    run_log lg = run(&s, 50, false);
+    run_log lg = start_and_run(&s, &c, true, 50, false);
     /* 3 at the start (as p2p), then one per 50 cycles over the 1000 cycles of
      * the helix */
     assert_in_range(lg.measurements, 3 + 1000 / 51 - 1, 3 + 1000 / 51 + 1);
