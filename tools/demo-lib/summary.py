@@ -5,7 +5,7 @@
 
 WORK is a demo folder: runs/<control>-<trajectory>/ with ctl.csv and
 vision.csv (hexa-ctl --log, --vision-log), truth.csv (hexa-sim --truth-csv),
-ctl.err, run.txt (tools/demo); canbusload.log, candump.log, timings.txt,
+ctl.err, run.txt (tools/demo); canbusload.log, timings.txt,
 calib/calib.txt.  Writes WORK/summary.txt (printed too) and the figures'
 data in WORK/plot/.
 
