@@ -34,7 +34,10 @@
  *   tumble's scaling and the sums of squares are straight vector code too
  *   (a zero coordinate never clamps and adds nothing).
  * - Jcc of a trial point is computed before its cost, so that its chain of
- *   exponentials proceeds beside the cost's.
+ *   exponentials proceeds beside the cost's.  The next tumble is drawn
+ *   during the first evaluation of the current swim (tumble()), and the
+ *   generator is inlined (prng.h), for the same reason: each tumble
+ *   otherwise waits for twelve draws, a norm, a square root and a division.
  * - On x86-64 Linux the chemotaxis loop is also compiled for AVX2, picked
  *   at load time when the CPU has it (GNU target_clones; an AVX-512F clone
  *   measured slower).  Every clone does the same float operations in the
@@ -124,6 +127,8 @@ typedef struct bfo_state {
     /* dp entries each; past M they stay 0, which move() leaves alone */
     float *theta;       /* the bacterium being moved, contiguous for cost_fn */
     float *step;        /* s of the current tumble, 0 where a move clamped */
+    float *next_step;   /* s of the next tumble, drawn ahead (see tumble()) */
+    float next_ss;      /* |next_step|² */
     float *step_len;    /* C */
     float *lower, *upper;
     float *best_theta;
@@ -253,10 +258,12 @@ HOT_INLINE float swarm_cached(const bfo_state *st, int i)
 HOT_INLINE void settle_terms(bfo_state *st, int i)
 {
     const size_t sp = (size_t)st->sp;
-    float *row = st->pair + (size_t)i * sp;
-    memcpy(row, st->terms, sp * sizeof(float));
-    for (size_t n = 0; n < sp; n++)
-        st->pair[n * sp + (size_t)i] = st->terms[n];
+    const float *restrict terms = st->terms;
+    float *restrict col = st->pair + (size_t)i;
+    memcpy(st->pair + (size_t)i * sp, terms, sp * sizeof(float));
+    for (size_t c = 0; c < sp; c += LANES)
+        for (size_t k = 0; k < LANES; k++)
+            col[(c + k) * sp] = terms[c + k];
 }
 
 static void random_point(bfo_state *st, float *theta)
@@ -267,27 +274,32 @@ static void random_point(bfo_state *st, float *theta)
 }
 
 /* Bacterium i's coordinates from and to the table. */
-HOT_INLINE void load(const bfo_state *st, int i, float *theta)
+HOT_INLINE void load(const bfo_state *st, int i, float *restrict theta)
 {
-    for (int m = 0; m < st->cfg->dim; m++)
-        theta[m] = st->pos[(size_t)m * (size_t)st->sp + (size_t)i];
+    const int dim = st->cfg->dim;
+    const size_t sp = (size_t)st->sp;
+    const float *restrict col = st->pos + (size_t)i;
+    for (int m = 0; m < dim; m++)
+        theta[m] = col[(size_t)m * sp];
 }
 
-HOT_INLINE void store(bfo_state *st, int i, const float *theta)
+HOT_INLINE void store(bfo_state *st, int i, const float *restrict theta)
 {
-    for (int m = 0; m < st->cfg->dim; m++)
-        st->pos[(size_t)m * (size_t)st->sp + (size_t)i] = theta[m];
+    const int dim = st->cfg->dim;
+    const size_t sp = (size_t)st->sp;
+    float *restrict col = st->pos + (size_t)i;
+    for (int m = 0; m < dim; m++)
+        col[(size_t)m * sp] = theta[m];
 }
 
-/* Σ_m v[m]² in the order of m, over the padded length: the padding is 0,
- * which leaves a sum of squares unchanged, and blocks of constant length
- * are unrolled by compilers. */
-HOT_INLINE float norm2(const float *v, int dp)
+/* Σ_m v[m]² in the order of m.  Over the first dim entries only: the
+ * padding would add zeros, which changes nothing but lengthens the chain of
+ * dependent additions that every tumble waits for. */
+HOT_INLINE float norm2(const float *v, int dim)
 {
     float s = 0.0f;
-    for (int c = 0; c < dp; c += DLANES)
-        for (int k = 0; k < DLANES; k++)
-            s += v[c + k] * v[c + k];
+    for (int m = 0; m < dim; m++)
+        s += v[m] * v[m];
     return s;
 }
 
@@ -297,19 +309,31 @@ HOT_INLINE void scale_block(float *restrict dir, const float *restrict len, floa
         dir[k] = len[k] * (dir[k] * inv);
 }
 
+/* The next tumble's step into st->next_step and its |s|² into
+ * st->next_ss.  It is drawn while the previous bacterium still swims: the
+ * draws do not depend on the swim (nothing else draws during a chemotaxis
+ * cycle, so the sequence is the same), and this takes the generator, the
+ * norm, the square root and the division off the chain of dependent
+ * operations that every tumble otherwise waits for. */
 HOT_INLINE void tumble(bfo_state *st)
 {
     const hx_bfo_config *cfg = st->cfg;
-    float *dir = st->step;
+    float *dir = st->next_step;
+    const int dim = cfg->dim;
+    /* A local copy keeps the generator's state in registers: stores to dir
+     * could alias st->rng as far as the compiler knows. */
+    hx_prng rng = st->rng;
     float n2;
     do {
-        for (int m = 0; m < cfg->dim; m++)
-            dir[m] = hx_prng_range(&st->rng, -1.0f, 1.0f);
-        n2 = norm2(dir, st->dp);
+        for (int m = 0; m < dim; m++)
+            dir[m] = hx_prng_range(&rng, -1.0f, 1.0f);
+        n2 = norm2(dir, dim);
     } while (!(n2 > 0.0f));
+    st->rng = rng;
     const float inv = 1.0f / sqrtf(n2);
     for (int c = 0; c < st->dp; c += DLANES)
         scale_block(dir + c, st->step_len + c, inv);
+    st->next_ss = norm2(dir, dim);
 }
 
 /* One block of move(). */
@@ -342,7 +366,8 @@ HOT_INLINE uint32_t move(bfo_state *st, float *theta)
     return clamped;
 }
 
-HOT_INLINE void chemotaxis_step(bfo_state *st, int i)
+/* Bacterium i's tumble and swim; draw_next: tumble() for the next one. */
+HOT_INLINE void chemotaxis_step(bfo_state *st, int i, int draw_next)
 {
     const hx_bfo_config *cfg = st->cfg;
     float *theta = st->theta;
@@ -350,14 +375,16 @@ HOT_INLINE void chemotaxis_step(bfo_state *st, int i)
     st->others[i] = 0u;
     float f_last = st->cost[i] + swarm_cached(st, i);
     st->health[i] += f_last;
-    tumble(st);
+    float *drawn = st->next_step;
+    st->next_step = st->step;
+    st->step = drawn;
+    float ss = st->next_ss;
     line_setup(st, theta, st->step);
-    float ss = norm2(st->step, st->dp);
     int q = 0;
     for (int swims = 0;; swims++) {
         if (move(st, theta)) {
             line_setup(st, theta, st->step);
-            ss = norm2(st->step, st->dp);
+            ss = norm2(st->step, cfg->dim);
             q = 0;
         } else {
             q++;
@@ -365,6 +392,9 @@ HOT_INLINE void chemotaxis_step(bfo_state *st, int i)
         /* Jcc first: see the comment at the top. */
         float jcc = swarm(st, (float)q, ss);
         st->cost[i] = evaluate(st, theta);
+        /* Here, so that it runs beside this evaluation's latency. */
+        if (swims == 0 && draw_next)
+            tumble(st);
         float f = st->cost[i] + jcc;
         if (swims == cfg->n_swim || !(f < f_last))
             break;
@@ -379,9 +409,11 @@ HOT_INLINE void chemotaxis_step(bfo_state *st, int i)
 HOT_CLONES
 static void chemotaxis_cycle(bfo_state *st)
 {
-    for (int j = 0; j < st->cfg->n_chemotactic; j++)
-        for (int i = 0; i < st->cfg->n_bacteria; i++)
-            chemotaxis_step(st, i);
+    const int nc = st->cfg->n_chemotactic, n = st->cfg->n_bacteria;
+    tumble(st);
+    for (int j = 0; j < nc; j++)
+        for (int i = 0; i < n; i++)
+            chemotaxis_step(st, i, j < nc - 1 || i < n - 1);
 }
 
 /* Row and column i of the table afresh, for bacterium i where it stands. */
@@ -546,7 +578,7 @@ static size_t layout(const hx_bfo_config *cfg, int *sp_out, int *dp_out)
             + 2u * sp * sp    /* pair, pair_spare */
             + 9u * sp         /* cost, health, lane_valid, others, a, b, terms,
                                  scratch, order */
-            + 5u * dp)        /* theta, step, step_len, lower, upper */
+            + 6u * dp)        /* theta, step, next_step, step_len, lower, upper */
            * sizeof(float);
 }
 
@@ -599,6 +631,8 @@ int hx_bfo_solve(const hx_bfo_config *cfg, hx_bfo_cost_fn cost, void *ctx,
     st.order = (int32_t *)(void *)w, w += sp;
     st.theta = w, w += dp;
     st.step = w, w += dp;
+    st.next_step = w, w += dp;
+    st.next_ss = 0.0f;
     st.step_len = w, w += dp;
     st.lower = w, w += dp;
     st.upper = w, w += dp;

@@ -24,35 +24,6 @@ void hx_prng_seed(hx_prng *rng, uint64_t seed)
     rng->has_spare = 0;
 }
 
-static uint32_t rotl(uint32_t x, int k)
-{
-    return (x << k) | (x >> (32 - k));
-}
-
-uint32_t hx_prng_u32(hx_prng *rng)
-{
-    uint32_t *s = rng->s;
-    uint32_t result = rotl(s[1] * 5u, 7) * 9u;
-    uint32_t t = s[1] << 9;
-    s[2] ^= s[0];
-    s[3] ^= s[1];
-    s[1] ^= s[2];
-    s[0] ^= s[3];
-    s[2] ^= t;
-    s[3] = rotl(s[3], 11);
-    return result;
-}
-
-float hx_prng_uniform(hx_prng *rng)
-{
-    return (float)(hx_prng_u32(rng) >> 8) * 0x1.0p-24f;
-}
-
-float hx_prng_range(hx_prng *rng, float lo, float hi)
-{
-    return lo + (hi - lo) * hx_prng_uniform(rng);
-}
-
 uint32_t hx_prng_below(hx_prng *rng, uint32_t n)
 {
     if (n == 0)

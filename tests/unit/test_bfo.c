@@ -207,7 +207,7 @@ static void workspace_size_is_what_is_used(void **state)
              * up to 8 */
             size_t m = (size_t)g_dim, p = ((size_t)sizes[k] + 15u) / 16u * 16u;
             size_t dp = (m + 7u) / 8u * 8u;
-            assert_int_equal(n, 4u * (2u * p * p + (2u * m + 9u) * p + 5u * dp) + 3u);
+            assert_int_equal(n, 4u * (2u * p * p + (2u * m + 9u) * p + 6u * dp) + 3u);
             float t[HX_BFO_MAX_DIM];
             hx_bfo_result r;
             counter c = {0};

@@ -138,8 +138,8 @@ int hx_bfo_check_config(const hx_bfo_config *cfg);
 
 /**
  * @brief Bytes of workspace hx_bfo_solve() needs for cfg:
- *        4 (2 P² + (2 M + 9) P + 5 D) + 3 bytes, P = S rounded up to a
- *        multiple of 16, D = M rounded up to a multiple of 8 (4,483 bytes
+ *        4 (2 P² + (2 M + 9) P + 6 D) + 3 bytes, P = S rounded up to a
+ *        multiple of 16, D = M rounded up to a multiple of 8 (4,547 bytes
  *        for the paper's S = 16, M = 12; the P² terms, the pair table,
  *        dominate for large S: 8.1 MiB at S = 1024).
  * @return the size, or 0 when hx_bfo_check_config(cfg) fails

@@ -26,14 +26,37 @@ typedef struct hx_prng {
 /** @brief Seed the generator; every seed, 0 included, gives a valid state. */
 void hx_prng_seed(hx_prng *rng, uint64_t seed);
 
+/* The three draws below are inline: BFO's tumble makes 12 of them per move,
+ * and as calls they cost a third of its time, most of it in storing and
+ * reloading the state that an inlined loop keeps in registers. */
+
 /** @brief The next 32 random bits. */
-uint32_t hx_prng_u32(hx_prng *rng);
+static inline uint32_t hx_prng_u32(hx_prng *rng)
+{
+    uint32_t *s = rng->s;
+    uint32_t x = s[1] * 5u;
+    uint32_t result = ((x << 7) | (x >> 25)) * 9u;
+    uint32_t t = s[1] << 9;
+    s[2] ^= s[0];
+    s[3] ^= s[1];
+    s[1] ^= s[2];
+    s[0] ^= s[3];
+    s[2] ^= t;
+    s[3] = (s[3] << 11) | (s[3] >> 21);
+    return result;
+}
 
 /** @brief Uniform in [0, 1), with 24 random bits (a float's whole mantissa). */
-float hx_prng_uniform(hx_prng *rng);
+static inline float hx_prng_uniform(hx_prng *rng)
+{
+    return (float)(hx_prng_u32(rng) >> 8) * 0x1.0p-24f;
+}
 
 /** @brief Uniform in [lo, hi). */
-float hx_prng_range(hx_prng *rng, float lo, float hi);
+static inline float hx_prng_range(hx_prng *rng, float lo, float hi)
+{
+    return lo + (hi - lo) * hx_prng_uniform(rng);
+}
 
 /** @brief Uniform integer in [0, n), without modulo bias; 0 when n is 0. */
 uint32_t hx_prng_below(hx_prng *rng, uint32_t n);
