@@ -1,6 +1,7 @@
 # The pass/fail counting of the shell checks; source it, then:
 #   pass NAME / fail NAME   count one, print "PASS NAME" / "FAIL NAME"
 #   check NAME COND...      COND is a command; its status decides
+#   below NAME VALUE BOUND  passes when VALUE is a finite number < BOUND
 #   summary LABEL           the last line "LABEL: N passed, M failed", which
 #                           tests/integration/run and make check read; status
 #                           1 on any failure
@@ -8,4 +9,11 @@ passed=0 failed=0
 pass() { passed=$((passed + 1)); echo "PASS $*"; }
 fail() { failed=$((failed + 1)); echo "FAIL $*"; }
 check() { local name=$1; shift; if "$@"; then pass "$name"; else fail "$name"; fi; }
+below() {
+    if [[ $2 =~ ^[0-9.eE+-]+$ ]] && awk -v x="$2" -v b="$3" 'BEGIN { exit !(x < b) }'; then
+        pass "$1: $2 < $3"
+    else
+        fail "$1: $2, bound $3"
+    fi
+}
 summary() { echo "$1: $passed passed, $failed failed"; [ "$failed" -eq 0 ]; }

@@ -60,18 +60,7 @@ cd "$(dirname "$0")/../.." || exit 1
 B=${1:-build/release}
 REN=$B/tools/hx-render
 POSE=$B/apps/hx-pose
-passed=0 failed=0
-ok()   { passed=$((passed + 1)); echo "ok   $1"; }
-bad()  { failed=$((failed + 1)); echo "FAIL $1"; }
-check() { local name=$1; shift; if "$@"; then ok "$name"; else bad "$name"; fi; }
-# below NAME VALUE BOUND: VALUE is a finite number < BOUND
-below() {
-    if [[ $2 =~ ^[0-9.eE+-]+$ ]] && awk -v x="$2" -v b="$3" 'BEGIN { exit !(x < b) }'; then
-        ok "$1: $2 < $3"
-    else
-        bad "$1: $2, bound $3"
-    fi
-}
+. tests/support/check.sh
 for p in "$REN" "$POSE"; do
     [ -x "$p" ] || { echo "no $p: make programs first"; echo "pose-e2e: 0 passed, 1 failed"; exit 1; }
 done
@@ -327,12 +316,12 @@ for fc in "disc 160,0,220,0,0,0 red" "disc 0,140,220,0,0,0 yellow" "tag 160,0,22
     mkdir -p "$d"
     extra=() markers=colour
     [ $kind = tag ] && extra=(--tags) markers=apriltag
-    "$REN" --pose "$pose" --out "$d" "${extra[@]}" >/dev/null || { bad "$kind $name: hx-render failed"; continue; }
+    "$REN" --pose "$pose" --out "$d" "${extra[@]}" >/dev/null || { fail "$kind $name: hx-render failed"; continue; }
     read -r _ _ outside < <(python3 "$TMP/pe.py" geometry "$d/truth.json")
     # the truth, not the pose arithmetic, says what is out of view: $name only
     names=$(tr ',' '\n' <<<"$outside" | cut -d: -f2 | sort -u)
     if [ "$names" != "$name" ]; then
-        bad "$kind $name: truth.json has out of view '$outside', expected $name only"
+        fail "$kind $name: truth.json has out of view '$outside', expected $name only"
         continue
     fi
     "$POSE" --left "$d/left.png" --right "$d/right.png" --calib "$TMP/true.yaml" --markers $markers \
@@ -346,5 +335,4 @@ for fc in "disc 160,0,220,0,0,0 red" "disc 0,140,220,0,0,0 yellow" "tag 160,0,22
         test $rc -eq 1 -a ! -s "$d/out" -a $sideok -eq 1 -a "$(grep -c "$name" "$d/err")" -ge 1
 done
 
-echo "pose-e2e: $passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+summary pose-e2e

@@ -36,14 +36,6 @@ B=${1:-build/release}
 REN=$B/tools/hx-render
 CAL=$B/tools/hx-calib
 . tests/support/check.sh
-# below NAME VALUE BOUND: VALUE is a finite number < BOUND
-below() {
-    if [[ $2 =~ ^[0-9.eE+-]+$ ]] && awk -v x="$2" -v b="$3" 'BEGIN { exit !(x < b) }'; then
-        pass "$1: $2 < $3"
-    else
-        fail "$1: $2, bound $3"
-    fi
-}
 for p in "$REN" "$CAL"; do
     [ -x "$p" ] || { echo "no $p: make programs first"; echo "render-calib: 0 passed, 1 failed"; exit 1; }
 done
