@@ -46,6 +46,15 @@ static hx_dyn_config quiet_config(void)
     return c;
 }
 
+/* Quiet, and each arm on its own: no gravity, no plate joining them. */
+static hx_dyn_config isolated_config(void)
+{
+    hx_dyn_config c = quiet_config();
+    c.gravity_mps2 = 0.0f;
+    c.plate_coupling = false;
+    return c;
+}
+
 static hx_dyn *make(const hx_dyn_config *c)
 {
     hx_dyn *d = NULL;
@@ -98,9 +107,7 @@ static double dz_dtheta_mm(void)
 static void torque_step_accelerates_the_known_inertia(void **state)
 {
     (void)state;
-    hx_dyn_config c = quiet_config();
-    c.gravity_mps2 = 0.0f;
-    c.plate_coupling = false;
+    hx_dyn_config c = isolated_config();
     hx_dyn *d = make(&c);
     float zero[NA] = {0};
     assert_int_equal(hx_dyn_reset(d, zero, NULL), HX_OK);
@@ -124,9 +131,7 @@ static void torque_step_accelerates_the_known_inertia(void **state)
 static void saturation_clamps_the_torque(void **state)
 {
     (void)state;
-    hx_dyn_config c = quiet_config();
-    c.gravity_mps2 = 0.0f;
-    c.plate_coupling = false;
+    hx_dyn_config c = isolated_config();
     c.max_torque_nm = 0.01f;
     hx_dyn *d = make(&c);
     float start[NA] = {0.5f, 0.5f, 0.5f, 0.5f, 0.5f, 0.5f};
@@ -149,9 +154,7 @@ static void saturation_clamps_the_torque(void **state)
 static void coulomb_friction_stops_the_arm_at_constant_deceleration(void **state)
 {
     (void)state;
-    hx_dyn_config c = quiet_config();
-    c.gravity_mps2 = 0.0f;
-    c.plate_coupling = false;
+    hx_dyn_config c = isolated_config();
     c.motor_coulomb_nm = 0.004f;
     c.arm_coulomb_nm = 0.01f;
     hx_dyn *d = make(&c);
@@ -182,9 +185,7 @@ static void coulomb_friction_stops_the_arm_at_constant_deceleration(void **state
 static void viscous_friction_decays_exponentially(void **state)
 {
     (void)state;
-    hx_dyn_config c = quiet_config();
-    c.gravity_mps2 = 0.0f;
-    c.plate_coupling = false;
+    hx_dyn_config c = isolated_config();
     c.motor_viscous_nms = 1e-5f;
     c.arm_viscous_nms = 5e-4f;
     hx_dyn *d = make(&c);
@@ -211,9 +212,7 @@ static void viscous_friction_decays_exponentially(void **state)
 static void dry_friction_holds_a_rotor_below_breakaway(void **state)
 {
     (void)state;
-    hx_dyn_config c = quiet_config();
-    c.gravity_mps2 = 0.0f;
-    c.plate_coupling = false;
+    hx_dyn_config c = isolated_config();
     c.motor_coulomb_nm = 0.004f;
     hx_dyn *d = make(&c);
     float start[NA] = {0.1f, 0.1f, 0.1f, 0.1f, 0.1f, 0.1f};
@@ -242,9 +241,7 @@ static void dry_friction_holds_a_rotor_below_breakaway(void **state)
 static void backlash_is_a_dead_zone(void **state)
 {
     (void)state;
-    hx_dyn_config c = quiet_config();
-    c.gravity_mps2 = 0.0f;
-    c.plate_coupling = false;
+    hx_dyn_config c = isolated_config();
     c.backlash_rad = 15.0f / 60.0f * (float)(M_PI / 180.0);  /* 4.363e-3 */
     c.arm_coulomb_nm = 0.01f;  /* so that the arm stops when not pushed */
     hx_dyn *d = make(&c);
@@ -595,9 +592,7 @@ static void plate_pose_is_the_forward_kinematics_of_the_arms(void **state)
 static void encoder_counts_are_the_floor_of_the_motor_angle(void **state)
 {
     (void)state;
-    hx_dyn_config c = quiet_config();
-    c.gravity_mps2 = 0.0f;
-    c.plate_coupling = false;
+    hx_dyn_config c = isolated_config();
     hx_dyn *d = make(&c);
     /* motor angles a fraction of an increment past k increments; N = 10,
      * 16384 per motor turn */
