@@ -186,6 +186,19 @@ static hx_pose random_pose(hx_prng *rng, const hx_kin_geometry *g, double xy, do
                   hx_prng_range(rng, (float)-ang, (float)ang));
 }
 
+/* The next pose of the ±80 mm, ±50 mm, ±12° box that IK reaches, and its
+ * angles.  Most of the box is reachable: a broken solver fails the bound on
+ * tries rather than spinning. */
+static hx_pose reachable_pose(hx_prng *rng, const hx_kin_geometry *g, int *tries, float th[NA])
+{
+    for (;;) {
+        assert_true(++*tries < 2000);
+        hx_pose p = random_pose(rng, g, 80.0, 50.0, 12.0 * DEG);
+        if (hx_kin_inverse(g, &p, th, NULL) == HX_OK)
+            return p;
+    }
+}
+
 static void default_geometry_is_valid(void **state)
 {
     (void)state;
@@ -745,12 +758,8 @@ static void jacobian_matches_finite_differences(void **state)
     hx_prng_seed(&rng, 9);
     int done = 0, tries = 0;
     while (done < 200) {
-        /* most of the box is reachable: a broken solver fails, never spins */
-        assert_true(++tries < 2000);
-        hx_pose p = random_pose(&rng, &g, 80.0, 50.0, 12.0 * DEG);
         float th[NA], ji[NA][NA], j[NA][NA];
-        if (hx_kin_inverse(&g, &p, th, NULL) != HX_OK)
-            continue;
+        hx_pose p = reachable_pose(&rng, &g, &tries, th);
         assert_int_equal(hx_kin_jacobian(&g, &p, ji, j), HX_OK);
         double fd[NA][NA];
         ref_inverse_jacobian(&g, &rg, &p, fd);
@@ -832,12 +841,8 @@ static void inverse_jacobian_in_one_pass(void **state)
     hx_prng_seed(&rng, 13);
     int done = 0, tries = 0;
     while (done < 200) {
-        /* most of the box is reachable: a broken solver fails, never spins */
-        assert_true(++tries < 2000);
-        hx_pose p = random_pose(&rng, &g, 80.0, 50.0, 12.0 * DEG);
         float th[NA], ic, ji[NA][NA], j[NA][NA];
-        if (hx_kin_inverse(&g, &p, th, NULL) != HX_OK)
-            continue;
+        hx_pose p = reachable_pose(&rng, &g, &tries, th);
         memset(th, 0, sizeof th);
         assert_int_equal(hx_kin_inverse_jacobian(&g, &p, th, &ic, ji, j), HX_OK);
         dmat R;
@@ -882,12 +887,8 @@ static void torques_by_virtual_work(void **state)
     hx_prng_seed(&rng, 21);
     int done = 0, tries = 0;
     while (done < 200) {
-        /* most of the box is reachable: a broken solver fails, never spins */
-        assert_true(++tries < 2000);
-        hx_pose p = random_pose(&rng, &g, 80.0, 50.0, 12.0 * DEG);
         float th[NA];
-        if (hx_kin_inverse(&g, &p, th, NULL) != HX_OK)
-            continue;
+        hx_pose p = reachable_pose(&rng, &g, &tries, th);
         float w[6];
         for (int k = 0; k < 3; k++)
             w[k] = hx_prng_range(&rng, -20.0f, 20.0f);     /* N */
