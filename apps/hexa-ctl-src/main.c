@@ -339,7 +339,9 @@ static void usage(FILE *f)
           "                        markers, MJPG .avi, one frame per measurement\n"
           "      --log FILE        CSV, one row per cycle: time, phase, x_d, x_r, the\n"
           "                        joint angles IK(x_d), theta_r and theta (deg),\n"
-          "                        torques (N m), timing (us)\n"
+          "                        torques (N m), timing (us), the sequencer's\n"
+          "                        state (move, dwell, measure, wait, correct,\n"
+          "                        helix, hold, done; - outside the run)\n"
           "      --vision-log FILE CSV, one row per measurement: x_d, x_c before and\n"
           "                        after adjustment, x_r after the update, J, timing\n"
           "  -h, --help            this text\n"
@@ -488,7 +490,7 @@ int main(int argc, char **argv)
         for (int i = 1; i <= N; i++) fprintf(log, ",act%d_deg", i);
         for (int i = 1; i <= N; i++) fprintf(log, ",tau%d_nm", i);
         for (int i = 1; i <= N; i++) fprintf(log, ",tau_act%d_nm", i);
-        fprintf(log, ",tpdos,period_us,wake_late_us,sync_to_rpdo_us\n");
+        fprintf(log, ",tpdos,period_us,wake_late_us,sync_to_rpdo_us,seq\n");
     }
     FILE *vlog = NULL;
     if (vlog_path != NULL) {
@@ -875,7 +877,8 @@ int main(int argc, char **argv)
             for (int i = 0; i < N; i++) fprintf(log, ",%.5f", (double)tau[i]);
             for (int i = 0; i < N; i++)
                 fprintf(log, ",%.5f", tq_act_pm[i] * 1e-3 * (double)cfg.rated_torque_nm);
-            fprintf(log, ",%d,%.1f,%.1f,%.1f\n", n_tpdo, period_us, wake_late_us, cyc_us);
+            fprintf(log, ",%d,%.1f,%.1f,%.1f,%s\n", n_tpdo, period_us, wake_late_us, cyc_us,
+                    ph == PH_RUN ? ctl_seq_state_str(seq.state) : "-");
         }
         cycle++;
 

@@ -184,6 +184,21 @@ void ctl_seq_advance(ctl_seq *s, double t_s, ctl_seq_out *out)
     out->point = s->point;
 }
 
+const char *ctl_seq_state_str(ctl_seq_state state)
+{
+    switch (state) {
+    case CTL_SEQ_MOVE: return "move";
+    case CTL_SEQ_DWELL: return "dwell";
+    case CTL_SEQ_MEASURE: return "measure";
+    case CTL_SEQ_WAIT: return "wait";
+    case CTL_SEQ_CORRECT: return "correct";
+    case CTL_SEQ_HELIX: return "helix";
+    case CTL_SEQ_HOLD: return "hold";
+    case CTL_SEQ_DONE: return "done";
+    }
+    return "?";
+}
+
 void ctl_seq_submitted(ctl_seq *s)
 {
     if (s->state == CTL_SEQ_MEASURE)

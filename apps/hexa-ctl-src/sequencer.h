@@ -75,6 +75,10 @@ int ctl_seq_init(ctl_seq *s, const ctl_config *cfg, const hx_pose *start, bool v
 
 void ctl_seq_advance(ctl_seq *s, double t_s, ctl_seq_out *out);
 
+/* The state's name as the cycle log writes it: move, dwell, measure, wait,
+ * correct, helix, hold, done. */
+const char *ctl_seq_state_str(ctl_seq_state state);
+
 /* The job the control loop submitted after want_measurement. */
 void ctl_seq_submitted(ctl_seq *s);
 

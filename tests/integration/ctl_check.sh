@@ -115,6 +115,16 @@ for i in range(1, 7):
     verdict = "PASS" if abs(ref - act) <= tol and moved > 1.0 else "FAIL"
     print(f"{verdict} p2p joint {i}: theta_r {ref:.4f} deg, theta {act:.4f} deg, error {ref - act:+.4f} (tol {tol}), "
           f"reference moved {moved:.2f} deg, worst tracking error {worst:.3f} deg over {len(run)} cycles")
+# the seq column: the sequencer's states in the order a move without a
+# camera takes them, the move lasting --duration (1.5 s) of control time,
+# i.e. 750 cycles at 500 Hz (the log's t_s is wall time, which the guest
+# stretches)
+seq = [r["seq"] for r in run]
+states = [x for k, x in enumerate(seq) if k == 0 or seq[k - 1] != x]
+span = 0.002 * sum(r["seq"] == "move" for r in run)
+ok = states[:1] == ["move"] and set(states) <= {"move", "dwell", "hold", "done"} \
+    and abs(span - 1.5) <= 0.005 and all(r["seq"] == "-" for r in rows if r["phase"] != "run")
+print(f"{'PASS' if ok else 'FAIL'} p2p seq column: {' -> '.join(states)}, move {span:.3f} s (1.5 s), '-' outside the run")
 PY
 )
     printf '%s\n' "$res"

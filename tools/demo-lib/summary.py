@@ -21,11 +21,10 @@ Per run:
           every measurement that was used (vision.csv status ok): raw and
           adjusted pose minus the true pose at the image's cycle, mean
           absolute error per axis (the paper's Table 1);
-  helix   on the helix (the last stretch of cycles in which x_d moves
-          every cycle, after the approach): the true arm angle minus IK(x_d)
-          per joint, mean
-          absolute error (the paper's Table 2), and the same for the
-          encoders (what the controller sees);
+  helix   on the helix (the cycles hexa-ctl's log marks seq=helix): the
+          true arm angle minus IK(x_d) per joint, mean absolute error (the
+          paper's Table 2), and the same for the encoders (what the
+          controller sees);
   timing  hexa-ctl's final "timing:" line: cycles, period mean, jitter;
           cycles per second of wall time; exit status and FAULT lines;
   bus     canbusload's per-second lines of the run's interface while the run
@@ -115,21 +114,9 @@ def canbusload(path):
 
 
 def helix_span(rows):
-    """Indices [i0, i1] of the helix: of the stretches of at least 10 cycles
-    in which x_d moves every cycle, the last one, when there are two or more
-    (the first is the approach to the helix's start); None otherwise."""
-    spans, start, prev = [], None, None
-    for i, r in enumerate(rows + [None]):
-        xd = None if r is None else tuple(r[c] for c in XD)
-        moving = xd is not None and prev is not None and xd != prev
-        if moving and start is None:
-            start = i
-        elif not moving and start is not None:
-            if i - start >= 10:
-                spans.append((start, i - 1))
-            start = None
-        prev = xd
-    return spans[-1] if len(spans) >= 2 else None
+    """Indices [i0, i1] of the helix (ctl.csv's seq column "helix"), or None."""
+    on = [i for i, r in enumerate(rows) if r.get("seq") == "helix"]
+    return (on[0], on[-1]) if on else None
 
 
 def analyse(d, name, bus, plot):
