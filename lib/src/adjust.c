@@ -36,91 +36,154 @@ static int markers_at(const adjust_ctx *c, const float *theta, hx_marker_set *se
 }
 
 /*
- * The cost as BFO calls it, ~17,000 times a solve: the same float
- * operations, in the same order, as hx_stereo_triangulate_corrected() and
- * hx_markers_evaluate() (so J is bit for bit theirs; test_adjust.c checks
- * it), without what only the first call needs: the rig, observations and
- * weights are checked once by hx_adjust_solve() and copied here, the four
- * markers are triangulated as one loop over arrays (compilers turn its
- * divisions into one vector division each), and the feasibility tests of
- * the generic path are folded into one test at the end.
+ * The cost as BFO calls it, ~17,000 times a solve.  J is bit for bit what
+ * hx_stereo_triangulate_corrected() and hx_markers_evaluate() give, +inf
+ * included (test_adjust.c and bench_adjust check it): the values that reach
+ * J are formed by the same float operations in the same order, but for
+ * exact identities named below.  What differs is the layout and the
+ * feasibility tests.
+ *
+ * The rig, observations and weights are checked once by hx_adjust_*() and
+ * copied here as float[4], one value per marker (a lane), so that each
+ * statement of a loop over the lanes is one vector operation for the four
+ * markers.  Lane 0, the one scalar code reads, is red's: there the plane of
+ * red, yellow and green is formed, from the differences
+ *   a = (Y-R, B-Y, B-G, R-B)   ab, then blue's distances up to sign
+ *   b = (G-R, G-Y, 0, 0)       ac and bc
+ * (the sign of B-Y is lost in squaring, bit for bit), whose squared norms
+ * and cross product are formed in all lanes at once.
+ *
+ * The generic path refuses a marker whose ul, vl or ur is not finite, whose
+ * disparity is not > 0 or whose depth is not finite, then a plane through
+ * non-finite points.  Here:
+ * - (ur - ur) + d > 0 is "ur finite and disparity > 0" (ur - ur is 0 or
+ *   NaN); a marker failing it gets z + NaN, the others z + 0, which is z
+ *   as z >= +0 then;
+ * - a non-finite ul, vl or depth makes x or y non-finite, which the next
+ *   two cases cover;
+ * - a non-finite coordinate of red, yellow or green fails the plane test:
+ *   it makes ab or ac non-finite, so the normal NaN (area2 NaN) or an edge
+ *   infinite (edge2 infinite or NaN, and nothing is > 1e-6 * inf);
+ * - one of blue makes every distance non-finite, so J +inf (the generic
+ *   answer) or NaN, and a NaN J is +inf if blue is not finite; otherwise
+ *   it is the generic path's own NaN (e.g. a zero weight times an infinite
+ *   distance).
  */
+#define L HX_MARKER_COUNT
+enum { LR, LY, LG, LB }; /* lanes */
+/* Each loop over the lanes is to be one vector operation per statement:
+ * GCC's vectoriser makes them from the loops, clang's only once they are
+ * unrolled (rolled, it keeps them scalar and through the stack).  Without
+ * a vector unit (the Cortex-M4) they are unrolled, which drops the lanes
+ * that nothing reads. */
+#if defined(__clang__)
+#define LANES _Pragma("clang loop unroll(full)")
+#elif defined(__GNUC__) && !defined(__SSE2__) && !defined(__ARM_NEON)
+#define LANES _Pragma("GCC unroll 4")
+#else
+#define LANES
+#endif
+
 typedef struct fast_ctx {
-    float ul[HX_MARKER_COUNT], vl[HX_MARKER_COUNT], ur[HX_MARKER_COUNT]; /* obs, px */
-    float cx, cy, cx_right, fx, fy; /* px */
-    float b_fx;                     /* baseline * fx, as the generic path forms it */
-    hx_markers_cost_config cost;
+    /* Never read: long double is 16-byte aligned on x86-64, which makes
+     * every float[4] below 16-byte aligned, so that SSE arithmetic takes
+     * them straight from memory instead of loading each first. */
+    long double align_;
+    float ul[L], vl[L], ur[L]; /* obs, px */
+    float cx[L], cy[L], cx_right[L], fx[L], fy[L];
+    float b_fx[L];             /* baseline * fx, as the generic path forms it */
+    /* Red's, yellow's and green's distance terms in the lanes of a that
+     * hold them (lane 0 unused, 0).  The weights are w + 0, -0 made +0, so
+     * that the sum starts from its first term w e, which is 0 + w e but
+     * for w e = -0. */
+    float ref[L], w[L];
+    float w_plane;
 } fast_ctx;
 
 static void fast_ctx_init(fast_ctx *f, const hx_stereo_rig *rig,
                           const hx_stereo_obs obs[HX_MARKER_COUNT],
                           const hx_markers_cost_config *cost)
 {
-    for (int j = 0; j < HX_MARKER_COUNT; j++) {
-        f->ul[j] = obs[j].ul_px;
-        f->vl[j] = obs[j].vl_px;
-        f->ur[j] = obs[j].ur_px;
+    static const int marker[L] = {HX_MARKER_RED, HX_MARKER_YELLOW, HX_MARKER_GREEN,
+                                  HX_MARKER_BLUE};
+    static const int dist[L] = {-1, 1, 2, 0}; /* red 0, yellow 1, green 2 in cost */
+    for (int j = 0; j < L; j++) {
+        f->ul[j] = obs[marker[j]].ul_px;
+        f->vl[j] = obs[marker[j]].vl_px;
+        f->ur[j] = obs[marker[j]].ur_px;
+        f->cx[j] = rig->cx_px;
+        f->cy[j] = rig->cy_px;
+        f->cx_right[j] = rig->cx_right_px;
+        f->fx[j] = rig->fx_px;
+        f->fy[j] = rig->fy_px;
+        f->b_fx[j] = rig->baseline_mm * rig->fx_px;
+        f->ref[j] = dist[j] < 0 ? 0.0f : cost->ref_dist_mm[dist[j]];
+        f->w[j] = dist[j] < 0 ? 0.0f : cost->w_dist_per_mm[dist[j]] + 0.0f;
     }
-    f->cx = rig->cx_px;
-    f->cy = rig->cy_px;
-    f->cx_right = rig->cx_right_px;
-    f->fx = rig->fx_px;
-    f->fy = rig->fy_px;
-    f->b_fx = rig->baseline_mm * rig->fx_px;
-    f->cost = *cost;
+    f->w_plane = cost->w_plane_per_mm;
 }
 
 static float fast_cost(const float *theta, void *ctx)
 {
     const fast_ctx *f = ctx;
-    float x[HX_MARKER_COUNT], y[HX_MARKER_COUNT], z[HX_MARKER_COUNT];
-    /* Bit j set: marker j fails a test of the generic path (disparity not
-     * positive, a depth or coordinate not finite); x - x is 0 exactly for a
-     * finite x and NaN otherwise. */
-    int bad[HX_MARKER_COUNT];
-    for (int j = 0; j < HX_MARKER_COUNT; j++) {
-        float ul = f->ul[j] + theta[3 * j + 0];
-        float vl = f->vl[j] + theta[3 * j + 1];
-        float ur = f->ur[j] + theta[3 * j + 2];
-        float du = ul - f->cx;
-        float disparity = du - (ur - f->cx_right);
-        float zj = f->b_fx / disparity;
-        float xj = zj * du / f->fx;
-        float yj = zj * (vl - f->cy) / f->fy;
-        float fin = (zj - zj) + (xj - xj) + (yj - yj);
-        bad[j] = !(disparity > 0.0f) | !(fin == 0.0f);
-        x[j] = xj;
-        y[j] = yj;
-        z[j] = zj;
+    enum { R = 3 * HX_MARKER_RED, Y = 3 * HX_MARKER_YELLOW, G = 3 * HX_MARKER_GREEN,
+           B = 3 * HX_MARKER_BLUE };
+    const float du_l[L] = {theta[R], theta[Y], theta[G], theta[B]};
+    const float dv_l[L] = {theta[R + 1], theta[Y + 1], theta[G + 1], theta[B + 1]};
+    const float du_r[L] = {theta[R + 2], theta[Y + 2], theta[G + 2], theta[B + 2]};
+    float x[L], y[L], z[L];
+    LANES
+    for (int j = 0; j < L; j++) {
+        float du = (f->ul[j] + du_l[j]) - f->cx[j];
+        float dv = (f->vl[j] + dv_l[j]) - f->cy[j];
+        float ur = f->ur[j] + du_r[j];
+        float d = du - (ur - f->cx_right[j]);
+        float zj = f->b_fx[j] / d;
+        x[j] = zj * du / f->fx[j];
+        y[j] = zj * dv / f->fy[j];
+        z[j] = zj + ((ur - ur) + d > 0.0f ? 0.0f : NAN);
     }
-    if (bad[0] | bad[1] | bad[2] | bad[3])
-        return INFINITY;
-    hx_vec3 p[HX_MARKER_COUNT];
-    for (int j = 0; j < HX_MARKER_COUNT; j++)
-        p[j] = hx_vec3_make(x[j], y[j], z[j]);
+    const float ax[L] = {x[LY] - x[LR], x[LB] - x[LY], x[LB] - x[LG], x[LR] - x[LB]};
+    const float ay[L] = {y[LY] - y[LR], y[LB] - y[LY], y[LB] - y[LG], y[LR] - y[LB]};
+    const float az[L] = {z[LY] - z[LR], z[LB] - z[LY], z[LB] - z[LG], z[LR] - z[LB]};
+    const float bx[L] = {x[LG] - x[LR], x[LG] - x[LY], x[LG] - x[LG], x[LB] - x[LB]};
+    const float by[L] = {y[LG] - y[LR], y[LG] - y[LY], y[LG] - y[LG], y[LB] - y[LB]};
+    const float bz[L] = {z[LG] - z[LR], z[LG] - z[LY], z[LG] - z[LG], z[LB] - z[LB]};
+    float a2[L], b2[L], nx[L], ny[L], nz[L], nn[L];
+    LANES
+    for (int j = 0; j < L; j++) {
+        a2[j] = ax[j] * ax[j] + ay[j] * ay[j] + az[j] * az[j];
+        b2[j] = bx[j] * bx[j] + by[j] * by[j] + bz[j] * bz[j];
+        nx[j] = ay[j] * bz[j] - az[j] * by[j];
+        ny[j] = az[j] * bx[j] - ax[j] * bz[j];
+        nz[j] = ax[j] * by[j] - ay[j] * bx[j];
+        nn[j] = nx[j] * nx[j] + ny[j] * ny[j] + nz[j] * nz[j];
+    }
     /* hx_plane_from_points(red, yellow, green); its fmaxf is a plain max
-     * here as every coordinate is finite (the dots are >= 0 or +inf). */
-    const hx_vec3 a = p[HX_MARKER_RED], b = p[HX_MARKER_YELLOW], c = p[HX_MARKER_GREEN];
-    hx_vec3 ab = hx_vec3_sub(b, a), ac = hx_vec3_sub(c, a), bc = hx_vec3_sub(c, b);
-    hx_vec3 n = hx_vec3_cross(ab, ac);
-    float area2 = hx_vec3_norm(n);
-    float e_ab = hx_vec3_dot(ab, ab), e_ac = hx_vec3_dot(ac, ac), e_bc = hx_vec3_dot(bc, bc);
-    float e_max = e_ac > e_bc ? e_ac : e_bc;
-    float edge2 = e_ab > e_max ? e_ab : e_max;
+     * here, as an edge is NaN only with a non-finite corner, which fails
+     * the test whatever max picks. */
+    float area2 = sqrtf(nn[LR]);
+    float e_max = b2[LR] > b2[LY] ? b2[LR] : b2[LY];
+    float edge2 = a2[LR] > e_max ? a2[LR] : e_max;
     if (!(area2 > 1e-6f * edge2))
         return INFINITY;
-    n = hx_vec3_scale(n, 1.0f / area2);
-    float d_mm = -hx_vec3_dot(n, a);
-    /* hx_markers_evaluate() */
-    const hx_markers_cost_config *w = &f->cost;
-    const hx_vec3 blue = p[HX_MARKER_BLUE];
-    float cost = 0.0f;
-    for (int j = 0; j < 3; j++) {
-        float d = hx_vec3_dist(p[HX_MARKER_RED + j], blue);
-        cost += w->w_dist_per_mm[j] * fabsf(d - w->ref_dist_mm[j]);
+    float s = 1.0f / area2;
+    float mx = nx[LR] * s, my = ny[LR] * s, mz = nz[LR] * s;
+    /* hx_markers_evaluate(): t is n . p for each marker, so blue's signed
+     * distance to the plane is t_blue + d, d = -t_red. */
+    float t[L], e[L];
+    LANES
+    for (int j = 0; j < L; j++) {
+        t[j] = mx * x[j] + my * y[j] + mz * z[j];
+        e[j] = f->w[j] * fabsf(sqrtf(a2[j]) - f->ref[j]);
     }
-    return cost + w->w_plane_per_mm * fabsf(hx_vec3_dot(n, blue) + d_mm);
+    float J = ((e[LB] + e[LY]) + e[LG]) + f->w_plane * fabsf(t[LB] + -t[LR]);
+    if (isnan(J) && !(isfinite(x[LB]) && isfinite(y[LB]) && isfinite(z[LB])))
+        return INFINITY;
+    return J;
 }
+#undef LANES
+#undef L
 
 hx_adjust_config hx_adjust_default_config(const hx_marker_layout *layout)
 {

@@ -371,6 +371,31 @@ static void solver_cost_is_the_generic_cost(void **state)
     assert_int_equal(hx_adjust_cost(&cfg, &rig, obs, zero, &j_zero), HX_OK);
     assert_true(isinf(j_zero) && j_zero > 0.0f);
     assert_true(isinf(generic_cost(&cfg, &rig, obs, zero)));
+    /* A corrected pixel that overflows to ±inf (finite observation and
+     * correction, huge bounds): the generic path refuses it, so +inf, for
+     * each coordinate of each marker. */
+    hx_adjust_config wide = hx_adjust_default_config(NULL);
+    wide.lower_u_px = wide.lower_v_px = -3e38f;
+    wide.upper_u_px = wide.upper_v_px = 3e38f;
+    for (int m = 0; m < HX_ADJUST_DIM; m++)
+        for (int sign = -1; sign <= 1; sign += 2) {
+            hx_stereo_obs big[HX_MARKER_COUNT];
+            memcpy(big, obs, sizeof big);
+            big[HX_MARKER_YELLOW] = obs[HX_MARKER_RED]; /* back off the collinear set-up */
+            big[HX_MARKER_YELLOW].vl_px += 40.0f;
+            float *px = m % 3 == 0 ? &big[m / 3].ul_px : m % 3 == 1 ? &big[m / 3].vl_px
+                                                                    : &big[m / 3].ur_px;
+            float t[HX_ADJUST_DIM] = {0.0f}, jf;
+            assert_int_equal(hx_adjust_cost(&wide, &rig, big, t, &jf), HX_OK);
+            assert_true(isfinite(jf)); /* feasible but for the overflow */
+            *px = (float)sign * 3e38f;
+            t[m] = (float)sign * 3e38f;
+            assert_int_equal(hx_adjust_cost(&wide, &rig, big, t, &jf), HX_OK);
+            float jg = generic_cost(&wide, &rig, big, t);
+            assert_true(isinf(jg) && jg > 0.0f);
+            assert_memory_equal(&jf, &jg, sizeof jf);
+            compared++;
+        }
     printf("solver cost = generic cost bit for bit at %u points (%u infeasible)\n",
            compared, infeasible);
     assert_true(infeasible > 0u && infeasible < compared / 2u);
