@@ -181,14 +181,19 @@ fi
 # says the drives are enabled and the motion began (its stderr read line by
 # line), so it lands in the motion whatever the guest's speed.
 if start_sim; then
-    coproc CTLP { exec "$CTL" -c "$CFG" -i "$IFACE" --target $TARGET --duration 20 --log "$TMP/int.csv" 2>&1; }
-    ctl_pid=$CTLP_PID
+    # a FIFO, not a second coproc: bash runs one coproc at a time (the
+    # simulator's)
+    mkfifo "$TMP/int.fifo"
+    "$CTL" -c "$CFG" -i "$IFACE" --target $TARGET --duration 20 --log "$TMP/int.csv" >"$TMP/int.fifo" 2>&1 &
+    ctl_pid=$!
+    exec {ctl_fd}<"$TMP/int.fifo"
     : >"$TMP/int.err"
-    while IFS= read -r -t 120 -u "${CTLP[0]}" line; do
+    while IFS= read -r -t 120 -u "$ctl_fd" line; do
         printf '%s\n' "$line" >>"$TMP/int.err"
         case $line in *"Operation enabled; "*) kill -INT "$ctl_pid"; break ;; esac
     done
-    cat <&"${CTLP[0]}" >>"$TMP/int.err"
+    cat <&"$ctl_fd" >>"$TMP/int.err"
+    exec {ctl_fd}<&-
     wait "$ctl_pid"; rc=$?
     stop_sim
     grep -E 'SIGINT|exit' "$TMP/int.err"
