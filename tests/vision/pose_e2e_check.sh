@@ -71,13 +71,8 @@ trap 'rm -rf "$TMP"' EXIT
 cat >"$TMP/pe.py" <<'PY'
 import json, math, re, sys
 
-def rot_zyx(a, b, g):
-    """Rz(a) Ry(b) Rx(g), degrees, as hx_rot_from_zyx."""
-    a, b, g = (math.radians(x) for x in (a, b, g))
-    ca, sa, cb, sb, cg, sg = math.cos(a), math.sin(a), math.cos(b), math.sin(b), math.cos(g), math.sin(g)
-    return [[ca*cb, ca*sb*sg - sa*cg, ca*sb*cg + sa*sg],
-            [sa*cb, sa*sb*sg + ca*cg, sa*sb*cg - ca*sg],
-            [-sb, cb*sg, cb*cg]]
+sys.path.insert(0, "tools/demo-lib")  # the checkout, where the script runs
+from calib import rot_zyx  # noqa: E402
 
 def zyx_of(R):
     """The Z-Y-X angles (deg) of R = Rz(a) Ry(b) Rx(g), b in [-90, 90]."""

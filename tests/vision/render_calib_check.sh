@@ -52,13 +52,8 @@ BOARD_CENTRE = (100.0, 62.5)          # of the inner corners, board frame, mm
 PAPER = (-45.0, 245.0, -45.0, 170.0)  # outer edge of the white margin, mm
 CAMERA_Z_MM = 700.0                   # height of both optical centres in {O}
 
-def rot_zyx(a, b, g):
-    """Rz(a) Ry(b) Rx(g), degrees, as hx_rot_from_zyx."""
-    a, b, g = (math.radians(x) for x in (a, b, g))
-    ca, sa, cb, sb, cg, sg = math.cos(a), math.sin(a), math.cos(b), math.sin(b), math.cos(g), math.sin(g)
-    return [[ca*cb, ca*sb*sg - sa*cg, ca*sb*cg + sa*sg],
-            [sa*cb, sa*sb*sg + ca*cg, sa*sb*cg - ca*sg],
-            [-sb, cb*sg, cb*cg]]
+sys.path.insert(0, "tools/demo-lib")  # the checkout, where the script runs
+from calib import rot_zyx  # noqa: E402
 
 def poses():
     """Board centre (mm) and Z-Y-X angles (deg) -> hx-render --pose, tilt, distance."""
