@@ -21,7 +21,10 @@ candump_start() {
     shift
     _cd_dir=$(mktemp -d)
     mkfifo "$_cd_dir/raw" "$_cd_dir/view"
-    candump -L "$@" >"$_cd_dir/raw" &
+    # 8 MiB of socket buffer: when the reader of the view FIFO lags (an
+    # emulated guest under load), tee and then candump wait, and the frames
+    # meanwhile queue in the socket instead of being dropped.
+    candump -L -r 8388608 "$@" >"$_cd_dir/raw" &
     CANDUMP_PID=$!
     tee -p "$log" <"$_cd_dir/raw" >"$_cd_dir/view" &
     _cd_tee=$!
