@@ -4,18 +4,10 @@
 #include "hexavis/prng.h"
 #include "hexavis/status.h"
 
-// OpenCV's CV_XADD uses clang's C11 atomics, which -Wpedantic reports.
-#if defined(__clang__)
-#pragma clang diagnostic push
-#pragma clang diagnostic ignored "-Wc11-extensions"
-#endif
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#if defined(__clang__)
-#pragma clang diagnostic pop
-#endif
 
 #include <cmath>
 #include <cstdio>

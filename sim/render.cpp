@@ -7,17 +7,9 @@
 
 #include <apriltag/apriltag.h>
 #include <apriltag/tag36h11.h>
-// OpenCV's CV_XADD uses clang's C11 atomics, which -Wpedantic reports.
-#if defined(__clang__)
-#pragma clang diagnostic push
-#pragma clang diagnostic ignored "-Wc11-extensions"
-#endif
 #include <opencv2/core.hpp>
 #include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
-#if defined(__clang__)
-#pragma clang diagnostic pop
-#endif
 
 #include <algorithm>
 #include <cmath>

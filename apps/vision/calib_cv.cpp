@@ -6,19 +6,10 @@
 
 #include "hexavis/status.h"
 
-// OpenCV 4.6's headers use C11 _Atomic in C++, which clang -Wpedantic
-// rejects; they come in by -I, not as system headers, so say it here.
-#if defined(__clang__)
-#pragma clang diagnostic push
-#pragma clang diagnostic ignored "-Wc11-extensions"
-#endif
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#if defined(__clang__)
-#pragma clang diagnostic pop
-#endif
 
 #include <algorithm>
 #include <cerrno>
