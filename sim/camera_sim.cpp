@@ -1,4 +1,4 @@
-// The simulated camera's calibration sets and YAML (see camera_sim.h).
+// The simulated camera's calibration sets (see camera_sim.h).
 #include "camera_sim.h"
 
 #include "hexavis/prng.h"
@@ -10,10 +10,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
-#include <cstdio>
 #include <cstring>
 #include <algorithm>
-#include <string>
 #include <vector>
 
 namespace {
@@ -162,78 +160,6 @@ int hx_camsim_calibrated(const hx_render_stereo *rig, const hx_camsim_error_conf
     if (rc == HX_OK && applied != nullptr)
         *applied = a;
     return rc;
-}
-
-int hx_camsim_calib_save(const char *path, const hx_camsim_calib *c)
-{
-    if (path == nullptr || c == nullptr)
-        return HX_EINVAL;
-    const std::string tmp = std::string(path) + ".tmp";
-    try {
-        cv::FileStorage fs(tmp, cv::FileStorage::WRITE | cv::FileStorage::FORMAT_YAML);
-        if (!fs.isOpened())
-            return HX_EPROTO;
-        fs.writeComment("hexavis simulated stereo calibration (sim/camera_sim.cpp); "
-                        "lengths in mm, x_r = R x_l + T");
-        fs << "image_width" << c->image_width << "image_height" << c->image_height;
-        // no rms_px / epipolar_px: nothing was fitted (the reader takes them as unknown)
-        fs << "square_mm" << c->square_mm;
-        fs << "K1" << mat(c->K[0], 3, 3) << "D1" << mat(c->D[0], 1, 5);
-        fs << "K2" << mat(c->K[1], 3, 3) << "D2" << mat(c->D[1], 1, 5);
-        fs << "R" << mat(c->R, 3, 3) << "T" << mat(c->T, 3, 1);
-        fs << "E" << mat(c->E, 3, 3) << "F" << mat(c->F, 3, 3);
-        fs << "R1" << mat(c->Rr[0], 3, 3) << "R2" << mat(c->Rr[1], 3, 3);
-        fs << "P1" << mat(c->P[0], 3, 4) << "P2" << mat(c->P[1], 3, 4);
-        fs << "Q" << mat(c->Q, 4, 4);
-        fs.release();
-    } catch (const cv::Exception &) {
-        std::remove(tmp.c_str());
-        return HX_EPROTO;
-    }
-    if (std::rename(tmp.c_str(), path) != 0) {
-        std::remove(tmp.c_str());
-        return HX_EPROTO;
-    }
-    return HX_OK;
-}
-
-int hx_camsim_calib_load(const char *path, hx_camsim_calib *out)
-{
-    if (path == nullptr || out == nullptr)
-        return HX_EINVAL;
-    try {
-        cv::FileStorage fs(path, cv::FileStorage::READ | cv::FileStorage::FORMAT_YAML);
-        if (!fs.isOpened())
-            return HX_EPROTO;
-        hx_camsim_calib c;
-        std::memset(&c, 0, sizeof c);
-        if (fs["image_width"].empty() || fs["image_height"].empty())
-            return HX_EPROTO;
-        fs["image_width"] >> c.image_width;
-        fs["image_height"] >> c.image_height;
-        if (!fs["square_mm"].empty())
-            fs["square_mm"] >> c.square_mm;
-        struct {
-            const char *key;
-            double *dst;
-            int n;
-        } keys[] = {{"K1", c.K[0], 9},  {"D1", c.D[0], 5},  {"K2", c.K[1], 9},
-                    {"D2", c.D[1], 5},  {"R", c.R, 9},      {"T", c.T, 3},
-                    {"E", c.E, 9},      {"F", c.F, 9},      {"R1", c.Rr[0], 9},
-                    {"R2", c.Rr[1], 9}, {"P1", c.P[0], 12}, {"P2", c.P[1], 12},
-                    {"Q", c.Q, 16}};
-        for (auto &k : keys) {
-            cv::Mat m;
-            fs[k.key] >> m;
-            if (m.empty() || static_cast<int>(m.total()) != k.n)
-                return HX_EPROTO;
-            put(m, k.dst);
-        }
-        *out = c;
-    } catch (const cv::Exception &) {
-        return HX_EPROTO;
-    }
-    return HX_OK;
 }
 
 int hx_camsim_robot_from_rect(const hx_render_stereo *rig, const hx_camsim_calib *calib,

@@ -2,17 +2,16 @@
  * @file camera_sim.h
  * @brief The simulated camera's calibration: the TRUE stereo parameters of a
  *        hx_render_stereo rig, a "calibrated" set that is off by configured
- *        amounts (what a real calibration would hand the app), the OpenCV
- *        FileStorage YAML the calibration tool writes, and thin OpenCV
- *        checks (projectPoints, findChessboardCorners) for the tests (host
- *        code, OpenCV behind a C API).
+ *        amounts (what a real calibration would hand the app), and thin
+ *        OpenCV checks (projectPoints, findChessboardCorners) for the tests
+ *        (host code, OpenCV behind a C API).
  *
  * Conventions are OpenCV's stereo ones: camera 1 is the left camera, a point
  * goes from the left to the right camera frame as x_r = R x_l + T (T in mm),
  * and R1 R2 P1 P2 Q come from cv::stereoRectify with CALIB_ZERO_DISPARITY
- * and alpha 0 at the image size.  The YAML keys are those of
- * apps/vision/calib.h (hx_vision_calib_save): image_width, image_height,
- * square_mm, K1 D1 K2 D2 R T E F R1 R2 P1 P2 Q (D 1x5, T 3x1, P 3x4, Q 4x4).
+ * and alpha 0 at the image size: the fields of apps/vision/calib.h's
+ * hx_vision_calib, through whose hx_vision_calib_save() hx-render writes
+ * these sets as the files hx-calib writes.
  */
 #ifndef HX_SIM_CAMERA_SIM_H
 #define HX_SIM_CAMERA_SIM_H
@@ -31,7 +30,7 @@ extern "C" {
 /** A stereo calibration in OpenCV's terms; matrices row-major. */
 typedef struct hx_camsim_calib {
     int image_width, image_height; /**< px */
-    double square_mm;   /**< board square written to the YAML (lengths are mm); default board's 25 */
+    double square_mm;   /**< board square of the file (lengths are mm); default board's 25 */
     double K[2][9];     /**< K1, K2 */
     double D[2][5];     /**< D1, D2: k1 k2 p1 p2 k3 */
     double R[9];        /**< left -> right rotation */
@@ -81,21 +80,6 @@ int hx_camsim_true_calib(const hx_render_stereo *rig, hx_camsim_calib *out);
  */
 int hx_camsim_calibrated(const hx_render_stereo *rig, const hx_camsim_error_config *err,
                          hx_camsim_calib *out, hx_camsim_error *applied);
-
-/**
- * @brief Write a calibration as OpenCV FileStorage YAML, through a
- *        temporary file renamed into place.  rms_px and epipolar_px are left
- *        out (no images were fitted; hx_vision_calib_load reads them as NaN).
- * @retval HX_OK, HX_EINVAL (NULL), HX_EPROTO (the file cannot be written)
- */
-int hx_camsim_calib_save(const char *path, const hx_camsim_calib *calib);
-
-/**
- * @brief Read the keys of hx_camsim_calib_save() back.
- * @retval HX_OK, HX_EINVAL (NULL), HX_EPROTO (cannot read it, or a key is
- *         missing or of the wrong size)
- */
-int hx_camsim_calib_load(const char *path, hx_camsim_calib *out);
 
 /**
  * @brief The true left-rectified-camera -> {O} transform of a rig

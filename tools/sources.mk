@@ -17,5 +17,5 @@ tools/hx-calib_LDLIBS = $(VISION_LDLIBS)
 # truth; "=": the link flags are defined after this file is included.
 PROGRAMS += tools/hx-render
 tools/hx-render_SRCS := tools/hx-render-src/main.c
-tools/hx-render_LIBS = $(SIM_A)
+tools/hx-render_LIBS = $(VISION_A) $(SIM_A)
 tools/hx-render_LDLIBS = $(SIM_LDLIBS)

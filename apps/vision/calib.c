@@ -301,8 +301,12 @@ int hx_vision_calib_save(const char *path, const hx_vision_calib *calib, char *e
     }
     snprintf(tmp, len, "%s.tmp-%ld.yaml", path, (long)getpid());
     int rc = hx_calib_cv_write(tmp, calib, err, err_size);
-    if (rc != HX_OK)
-        say(err, err_size, "%s: cannot write (temporary file %s)", path, tmp);
+    if (rc != HX_OK && err != NULL && err_size > 0) {
+        /* the writer's message names the temporary file and the reason */
+        char why[512];
+        snprintf(why, sizeof why, "%s", err);
+        say(err, err_size, "%s: not written: %s", path, why);
+    }
     if (rc == HX_OK && rename(tmp, path) != 0) {
         say(err, err_size, "%s: cannot rename %s into place", path, tmp);
         rc = HX_CALIB_EIO;

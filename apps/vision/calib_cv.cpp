@@ -231,7 +231,7 @@ extern "C" int hx_calib_cv_write(const char *path, const hx_vision_calib *c, cha
             say(err, err_size, "%s: cannot open for writing", path);
             return HX_CALIB_EIO;
         }
-        fs.writeComment("hexavis stereo calibration (hx-calib). x_r = R x_l + T; "
+        fs.writeComment("hexavis stereo calibration. x_r = R x_l + T; "
                         "lengths in units of square_mm; rectified with CALIB_ZERO_DISPARITY.");
         fs << "image_width" << c->image_width << "image_height" << c->image_height;
         fs << "square_mm" << c->square_mm;

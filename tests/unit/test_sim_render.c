@@ -22,10 +22,8 @@
 #include <apriltag/tag36h11.h>
 
 #include <math.h>
-#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <unistd.h>
 
 #define PI 3.14159265358979323846
 
@@ -515,37 +513,6 @@ static void calibration_offsets_as_configured(void **state)
     assert_int_equal(hx_camsim_calibrated(&rig, &ec, &c2, NULL), HX_OK);
     assert_int_not_equal(memcmp(c.K, c2.K, sizeof c.K), 0);
 
-    /* the YAML round trip */
-    char path[] = "/tmp/hx-test-render-XXXXXX";
-    const int fd = mkstemp(path);
-    assert_true(fd >= 0);
-    close(fd);
-    assert_int_equal(hx_camsim_calib_save(path, &c), HX_OK);
-    hx_camsim_calib back;
-    assert_int_equal(hx_camsim_calib_load(path, &back), HX_OK);
-    FILE *f = fopen(path, "r");
-    assert_non_null(f);
-    char buf[8192];
-    const size_t got = fread(buf, 1, sizeof buf - 1, f);
-    buf[got] = '\0';
-    fclose(f);
-    unlink(path);
-    const char *keys[] = {"image_width:", "image_height:", "K1:", "D1:", "K2:", "D2:", "R:",
-                          "T:", "E:", "F:", "R1:", "R2:", "P1:", "P2:", "Q:"};
-    for (size_t i = 0; i < sizeof keys / sizeof keys[0]; i++)
-        if (strstr(buf, keys[i]) == NULL)
-            fail_msg("key %s missing from the YAML", keys[i]);
-    assert_int_equal(back.image_width, 640);
-    assert_int_equal(back.image_height, 480);
-    for (int i = 0; i < 9; i++) {
-        hx_assert_near(back.K[0][i], c.K[0][i], 1e-9);
-        hx_assert_near(back.R[i], c.R[i], 1e-12);
-        hx_assert_near(back.Rr[1][i], c.Rr[1][i], 1e-12);
-    }
-    for (int i = 0; i < 12; i++)
-        hx_assert_near(back.P[1][i], c.P[1][i], 1e-9 * fmax(1, fabs(c.P[1][i])));
-    for (int i = 0; i < 16; i++)
-        hx_assert_near(back.Q[i], c.Q[i], 1e-9 * fmax(1, fabs(c.Q[i])));
 }
 
 /* A board whose centre sits at (cx, cy, cz) in {O}, tilted. */

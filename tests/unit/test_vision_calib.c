@@ -23,6 +23,7 @@
 #include "hexavis/status.h"
 #include "hexavis/stereo.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -617,6 +618,7 @@ static void errors_name_their_cause(void **state)
     assert_int_equal(hx_vision_calib_save("/nonexistent/out.yaml", &d->calib, err, sizeof err),
                      HX_CALIB_EIO);
     assert_non_null(strstr(err, "/nonexistent/out.yaml"));
+    assert_non_null(strstr(err, strerror(ENOENT)));
 
     float nan_pt[2] = {NAN, 1.0f}, o[2];
     assert_int_equal(hx_vision_rectify_points(&d->loaded, HX_VISION_LEFT, nan_pt, 1, o),

@@ -235,5 +235,10 @@ bt=$("$CAL" show "$TMP/true.yaml" | sed -n 's/.*baseline \([0-9.]*\) .*/\1/p')
 bc=$("$CAL" show "$TMP/calib.yaml" | sed -n 's/.*baseline \([0-9.]*\) .*/\1/p')
 check "show: rectified baseline $bc mm vs true $bt mm, within 0.25 mm" \
     awk -v a="$bc" -v b="$bt" 'BEGIN { d = a - b; exit !(b > 100 && d < 0.25 && d > -0.25) }'
+# Nothing was fitted for the true set: its errors read back as unknown, the
+# fitted set's as numbers.
+check "show: the true set's RMS and epipolar errors unknown, the fitted set's numbers" \
+    bash -c '"$1" show "$2" | grep -q "RMS unknown, epipolar unknown" &&
+             "$1" show "$3" | grep -Eq "RMS [0-9.]+ px, epipolar [0-9.]+ px"' _ "$CAL" "$TMP/true.yaml" "$TMP/calib.yaml"
 
 summary render-calib

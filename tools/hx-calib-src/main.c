@@ -353,6 +353,15 @@ static int cmd_stereo(int argc, char **argv)
     return 0;
 }
 
+/* "%.4f px" of v into buf, or "unknown" for a NaN. */
+static const char *px_or_unknown(double v, char buf[32])
+{
+    if (isnan(v))
+        return "unknown";
+    snprintf(buf, 32, "%.4f px", v);
+    return buf;
+}
+
 static int cmd_show(int argc, char **argv)
 {
     if (argc != 1) {
@@ -360,14 +369,16 @@ static int cmd_show(int argc, char **argv)
         return 2;
     }
     hx_vision_calib c;
-    char err[2048] = "";
+    char err[2048] = "", rms[32], epi[32];
     int rc = hx_vision_calib_load(argv[0], &c, err, sizeof err);
     if (rc != HX_OK) {
         fprintf(stderr, "hx-calib: %s\n", err[0] ? err : hx_status_str(rc));
         return 1;
     }
-    printf("image %dx%d px, square %g mm, RMS %.4f px, epipolar %.4f px\n", c.image_width,
-           c.image_height, c.square_mm, c.rms_px, c.epipolar_px);
+    /* NaN: not fitted from images (hx-render's sets) */
+    printf("image %dx%d px, square %g mm, RMS %s, epipolar %s\n", c.image_width,
+           c.image_height, c.square_mm, px_or_unknown(c.rms_px, rms),
+           px_or_unknown(c.epipolar_px, epi));
     print_rig(&c);
     return 0;
 }

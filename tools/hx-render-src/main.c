@@ -2,8 +2,10 @@
  * hx-render: render one simulated stereo pair (sim/render.h) for a plate
  * pose given on the command line or read from the simulator's ground truth
  * (sim/truth.h), and write left.png, right.png and truth.json; optionally
- * the true and a "calibrated" calibration YAML (sim/camera_sim.h).
+ * the true and a "calibrated" calibration (sim/camera_sim.h), as the files
+ * hx-calib writes.
  */
+#include "calib.h"
 #include "camera_sim.h"
 #include "render.h"
 #include "truth.h"
@@ -11,6 +13,7 @@
 #include "hexavis/status.h"
 
 #include <errno.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -41,7 +44,8 @@ static void usage(FILE *f)
           "  --board              a 9x6 checkerboard (25 mm squares) at the pose\n"
           "                       instead of the plate; its inner corner 0 is the\n"
           "                       pose's origin\n"
-          "  --calib-true FILE    also write the true calibration (OpenCV YAML)\n"
+          "  --calib-true FILE    also write the true calibration (OpenCV YAML, as\n"
+          "                       hx-calib writes it; rms_px, epipolar_px .nan)\n"
           "  --calib FILE         also write a calibration off by --calib-error\n"
           "  --calib-error B,F,C,R  baseline mm, focal px, principal point px,\n"
           "                       rotation mrad (default 0.5,3,2,1)\n"
@@ -147,6 +151,45 @@ static int write_json(const char *path, const hx_pose *pose, uint64_t frame,
     }
     fputs("}\n", f);
     return fclose(f) == 0 ? 0 : -1;
+}
+
+/* The simulated set as the product's calibration file, through the one
+ * writer of that format.  Nothing was fitted, so the RMS and epipolar
+ * errors are unknown (NaN); the rig is derived as hx_vision_calib_load()
+ * would, so that a set it could not use is refused here. */
+static int save_calib(const char *path, const hx_camsim_calib *c)
+{
+    hx_vision_calib v;
+    memset(&v, 0, sizeof v);
+    v.image_width = c->image_width;
+    v.image_height = c->image_height;
+    v.square_mm = c->square_mm;
+    memcpy(v.K, c->K, sizeof v.K);
+    for (int s = 0; s < 2; s++) {
+        memcpy(v.D[s], c->D[s], sizeof c->D[s]);
+        v.n_dist[s] = (int)(sizeof c->D[s] / sizeof c->D[s][0]);
+    }
+    memcpy(v.R, c->R, sizeof v.R);
+    memcpy(v.T, c->T, sizeof v.T);
+    memcpy(v.E, c->E, sizeof v.E);
+    memcpy(v.F, c->F, sizeof v.F);
+    memcpy(v.Rr, c->Rr, sizeof v.Rr);
+    memcpy(v.P, c->P, sizeof v.P);
+    memcpy(v.Q, c->Q, sizeof v.Q);
+    v.rms_px = NAN;
+    v.epipolar_px = NAN;
+    int rc = hx_vision_calib_rig(&v, &v.rig);
+    if (rc != HX_OK) {
+        fprintf(stderr, "hx-render: %s: not written, P1/P2 give no usable rectified rig: %s\n",
+                path, hx_status_str(rc));
+        return 1;
+    }
+    char err[512];
+    if (hx_vision_calib_save(path, &v, err, sizeof err) != HX_OK) {
+        fprintf(stderr, "hx-render: %s\n", err);
+        return 1;
+    }
+    return 0;
 }
 
 int main(int argc, char **argv)
@@ -299,10 +342,13 @@ int main(int argc, char **argv)
     }
     hx_camsim_calib c;
     if (calib_true != NULL) {
-        if (hx_camsim_true_calib(&rig, &c) != HX_OK || hx_camsim_calib_save(calib_true, &c) != HX_OK) {
-            fprintf(stderr, "hx-render: cannot write %s\n", calib_true);
-            return 1;
+        rc = hx_camsim_true_calib(&rig, &c);
+        if (rc != HX_OK) {
+            fprintf(stderr, "hx-render: no true calibration of the rig: %s\n", hx_status_str(rc));
+            return 2;
         }
+        if (save_calib(calib_true, &c) != 0)
+            return 1;
     }
     if (calib_path != NULL) {
         rc = hx_camsim_calibrated(&rig, &cerr, &c, NULL);
@@ -310,10 +356,8 @@ int main(int argc, char **argv)
             fprintf(stderr, "hx-render: bad --calib-error: %s\n", hx_status_str(rc));
             return 2;
         }
-        if (hx_camsim_calib_save(calib_path, &c) != HX_OK) {
-            fprintf(stderr, "hx-render: cannot write %s\n", calib_path);
+        if (save_calib(calib_path, &c) != 0)
             return 1;
-        }
     }
     hx_render_destroy(r);
     free(img[0]);
