@@ -8,12 +8,12 @@
  */
 #include "pipeline.h"
 #include "render.h"
+#include "../support/ideal_rig.h"
 
 #include "hexavis/status.h"
 
 #include <stdio.h>
 #include <stdlib.h>
-#include <string.h>
 #include <time.h>
 
 #define FRAMES 60
@@ -37,17 +37,9 @@ static uint64_t now_ns(void)
 
 static int run(hx_render_marker_style style)
 {
-    hx_render_stereo rig = hx_render_default_stereo();
-    for (int s = 0; s < 2; s++) {
-        const double R[9] = {1, 0, 0, 0, -1, 0, 0, 0, -1};
-        memcpy(rig.cam[s].R_o_cam, R, sizeof R);
-        memset(rig.cam[s].dist, 0, sizeof rig.cam[s].dist);
-    }
-    hx_render_config rc = hx_render_default_config();
-    rc.style = style;
-    rc.distortion = 0;
+    const hx_render_stereo rig = ideal_rig();
     hx_render *ren;
-    if (hx_render_create(&rc, &rig, &ren) != HX_OK)
+    if (ideal_renderer(&rig, style, &ren) != HX_OK)
         return 1;
     for (int f = 0; f < FRAMES; f++) {
         hx_pose p = {-30.0f + f, 20.0f - 0.7f * f, 60.0f + 2.0f * f, 0.05f * f - 1.5f,
@@ -65,10 +57,7 @@ static int run(hx_render_marker_style style)
         cfg.method = methods[k];
         if (getenv("HX_BENCH_KERNEL") != NULL)
             cfg.detect.open_kernel_px = atoi(getenv("HX_BENCH_KERNEL"));
-        cfg.rig.baseline_mm = 120.0f;
-        cfg.rig.fx_px = cfg.rig.fy_px = 700.0f;
-        cfg.rig.cx_px = cfg.rig.cx_right_px = 319.5f;
-        cfg.rig.cy_px = 239.5f;
+        cfg.rig = ideal_stereo_rig(&rig);
         hx_vision *v;
         if (hx_vision_create(&cfg, &v) != HX_OK)
             return 1;

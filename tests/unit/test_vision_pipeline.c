@@ -11,6 +11,7 @@
 #include "pipeline.h"
 
 #include "render.h"
+#include "../support/ideal_rig.h"
 
 #include "hexavis/status.h"
 
@@ -164,26 +165,13 @@ static void config_ini(void **state)
  * the render rig itself, and camera->robot is the left camera's pose. */
 static void rendered(hx_render_marker_style style)
 {
-    hx_render_stereo rig = hx_render_default_stereo();
-    for (int s = 0; s < 2; s++) {
-        const double R[9] = {1, 0, 0, 0, -1, 0, 0, 0, -1};
-        memcpy(rig.cam[s].R_o_cam, R, sizeof R);
-        memset(rig.cam[s].dist, 0, sizeof rig.cam[s].dist);
-    }
-    hx_render_config rc = hx_render_default_config();
-    rc.style = style;
-    rc.distortion = 0;
+    const hx_render_stereo rig = ideal_rig();
     hx_render *ren;
-    assert_int_equal(hx_render_create(&rc, &rig, &ren), HX_OK);
+    assert_int_equal(ideal_renderer(&rig, style, &ren), HX_OK);
 
     hx_vision_config cfg = hx_vision_default_config();
     cfg.detect.kind = style == HX_RENDER_APRILTAGS ? HX_DETECT_APRILTAG : HX_DETECT_COLOUR;
-    cfg.rig.baseline_mm = (float)(rig.cam[1].t_o_cam_mm[0] - rig.cam[0].t_o_cam_mm[0]);
-    cfg.rig.fx_px = (float)rig.cam[0].fx_px;
-    cfg.rig.fy_px = (float)rig.cam[0].fy_px;
-    cfg.rig.cx_px = (float)rig.cam[0].cx_px;
-    cfg.rig.cy_px = (float)rig.cam[0].cy_px;
-    cfg.rig.cx_right_px = (float)rig.cam[1].cx_px;
+    cfg.rig = ideal_stereo_rig(&rig);
     for (int i = 0; i < 3; i++) {
         for (int j = 0; j < 3; j++)
             cfg.pose.robot_from_cam.R.m[i][j] = (float)rig.cam[0].R_o_cam[3 * i + j];
