@@ -38,9 +38,7 @@ SIM_PID=
 cleanup() { [ -n "$SIM_PID" ] && kill "$SIM_PID" 2>/dev/null; candump_stop; rm -rf "$TMP"; }
 trap cleanup EXIT
 
-for tool in candump cansend cangen python3; do
-    command -v "$tool" >/dev/null || { fail "$tool is not on PATH (can-utils, python3)"; summary truth-csv; exit 1; }
-done
+need truth-csv "$SIM" candump cansend cangen python3
 
 # ---- 1. usage -----------------------------------------------------------------
 out=$("$SIM" --help 2>&1); rc=$?

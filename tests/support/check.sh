@@ -5,6 +5,9 @@
 #   summary LABEL           the last line "LABEL: N passed, M failed", which
 #                           tests/integration/run and make check read; status
 #                           1 on any failure
+#   need LABEL PROG...      each PROG is an executable path (with a /) or a
+#                           command on PATH; the first missing one fails, and
+#                           the script ends with LABEL's summary and status 1
 passed=0 failed=0
 pass() { passed=$((passed + 1)); echo "PASS $*"; }
 fail() { failed=$((failed + 1)); echo "FAIL $*"; }
@@ -17,3 +20,17 @@ below() {
     fi
 }
 summary() { echo "$1: $passed passed, $failed failed"; [ "$failed" -eq 0 ]; }
+need() {
+    local label=$1 p; shift
+    for p in "$@"; do
+        if [[ $p == */* ]]; then
+            [ -x "$p" ] && continue
+            fail "no $p: make programs first"
+        else
+            command -v "$p" >/dev/null && continue
+            fail "$p is not on PATH"
+        fi
+        summary "$label"
+        exit 1
+    done
+}

@@ -14,13 +14,12 @@ B=${1:-build/release}
 CAL=$B/tools/hx-calib
 D=${HX_STEREO_DATA:-../shared/data/opencv-stereo-chessboard}
 [ -r "$D/left01.jpg" ] || D=/work/shared/data/opencv-stereo-chessboard
+. tests/support/check.sh
 # Absolute: a pair list names its images relative to the list's own folder.
-D=$(cd "$D" 2>/dev/null && pwd) || { echo "no stereo data; set HX_STEREO_DATA"; echo "hx-calib: 0 passed, 1 failed"; exit 1; }
+D=$(cd "$D" 2>/dev/null && pwd) || { fail "no stereo data; set HX_STEREO_DATA"; summary hx-calib; exit 1; }
+need hx-calib "$CAL"
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
-. tests/support/check.sh
-
-[ -x "$CAL" ] || { echo "no $CAL: make programs first"; echo "hx-calib: 0 passed, 1 failed"; exit 1; }
 
 # --help
 out=$("$CAL" --help); rc=$?

@@ -61,10 +61,7 @@ B=${1:-build/release}
 REN=$B/tools/hx-render
 POSE=$B/apps/hx-pose
 . tests/support/check.sh
-for p in "$REN" "$POSE"; do
-    [ -x "$p" ] || { echo "no $p: make programs first"; echo "pose-e2e: 0 passed, 1 failed"; exit 1; }
-done
-command -v python3 >/dev/null || { echo "no python3"; echo "pose-e2e: 0 passed, 1 failed"; exit 1; }
+need pose-e2e "$REN" "$POSE" python3
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
 

@@ -36,10 +36,7 @@ B=${1:-build/release}
 REN=$B/tools/hx-render
 CAL=$B/tools/hx-calib
 . tests/support/check.sh
-for p in "$REN" "$CAL"; do
-    [ -x "$p" ] || { echo "no $p: make programs first"; echo "render-calib: 0 passed, 1 failed"; exit 1; }
-done
-command -v python3 >/dev/null || { echo "no python3"; echo "render-calib: 0 passed, 1 failed"; exit 1; }
+need render-calib "$REN" "$CAL" python3
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
 
