@@ -39,10 +39,11 @@
  *   generator is inlined (prng.h), for the same reason: each tumble
  *   otherwise waits for twelve draws, a norm, a square root and a division.
  * - On x86-64 Linux the chemotaxis loop is also compiled for AVX2, picked
- *   at load time when the CPU has it (GNU target_clones; an AVX-512F clone
- *   measured slower).  Every clone does the same float operations in the
- *   same order (no FMA contraction: GCC does not contract in ISO C mode,
- *   clang is told below), so results do not depend on the CPU.
+ *   at load time when the CPU has it (GNU target_clones; an AVX-512 clone
+ *   at 512 bits gained only 2-3 %, see docs/adjustment.md).  Every clone
+ *   does the same float operations in the same order (no FMA contraction:
+ *   GCC does not contract in ISO C mode, clang is told below), so results
+ *   do not depend on the CPU.
  */
 #define LANES 16
 #define DLANES 8
