@@ -38,6 +38,9 @@
  *   during the first evaluation of the current swim (tumble()), and the
  *   generator is inlined (prng.h), for the same reason: each tumble
  *   otherwise waits for twelve draws, a norm, a square root and a division.
+ * - The strided copies of a bacterium's coordinates and pair terms and the
+ *   norms are unrolled (#pragma GCC unroll): with the dimension known only
+ *   at run time, their loop control was 8 % of a solve's instructions.
  * - On x86-64 Linux the chemotaxis loop is also compiled for AVX2, picked
  *   at load time when the CPU has it (GNU target_clones; an AVX-512 clone
  *   at 512 bits gained only 2-3 %, see docs/adjustment.md).  Every clone
@@ -203,7 +206,9 @@ HOT_INLINE float lane_sum(float *restrict v)
     return v[0] + v[1];
 }
 
-/* One block of swarm(): lanes n = first .. first + LANES - 1.  others[n]
+/* One block of swarm(); the first sets acc, the others add to it (a
+ * constant at each call: a flag known only at run time costs the loop its
+ * vectorisation, 3x slower).  others[n]
  * is all ones but for the moving bacterium, whose distance to itself is 0,
  * valid[n] is 0 for lanes past S, which count nothing (masks on the bits
  * keep the loop free of branches so that it vectorises). */
@@ -211,7 +216,7 @@ HOT_INLINE void swarm_block(const float *restrict a, const float *restrict b,
                             const uint32_t *restrict others,
                             const uint32_t *restrict valid, float q, float qq,
                             const hx_bfo_config *cfg, float *restrict acc,
-                            float *restrict terms)
+                            float *restrict terms, int first)
 {
     const float wa = cfg->w_attract, wr = cfg->w_repellant;
     const float da = cfg->d_attract, hr = cfg->h_repellant;
@@ -228,7 +233,7 @@ HOT_INLINE void swarm_block(const float *restrict a, const float *restrict b,
         tb &= valid[k];
         memcpy(&term, &tb, sizeof term);
         terms[k] = term;
-        acc[k] += term;
+        acc[k] = first ? term : acc[k] + term;
     }
 }
 
@@ -236,11 +241,16 @@ HOT_INLINE void swarm_block(const float *restrict a, const float *restrict b,
  * bacterium that st->others leaves out.  The pair terms go to st->terms. */
 HOT_INLINE float swarm(const bfo_state *st, float q, float ss)
 {
-    float acc[LANES] = {0.0f};
+    /* Not zeroed first: GCC zeroes with 16-byte stores, which a 32-byte load
+     * of acc cannot take its value from (store forwarding), so the first
+     * addition waited for them to reach the cache. */
+    float acc[LANES];
     const float qq = q * ss;
-    for (int c = 0; c < st->sp; c += LANES)
+    swarm_block(st->a, st->b, st->others, st->lane_valid, q, qq, st->cfg, acc,
+                st->terms, 1);
+    for (int c = LANES; c < st->sp; c += LANES)
         swarm_block(st->a + c, st->b + c, st->others + c, st->lane_valid + c, q,
-                    qq, st->cfg, acc, st->terms + c);
+                    qq, st->cfg, acc, st->terms + c, 0);
     return lane_sum(acc);
 }
 
@@ -263,6 +273,7 @@ HOT_INLINE void settle_terms(bfo_state *st, int i)
     float *restrict col = st->pair + (size_t)i;
     memcpy(st->pair + (size_t)i * sp, terms, sp * sizeof(float));
     for (size_t c = 0; c < sp; c += LANES)
+#pragma GCC unroll 16
         for (size_t k = 0; k < LANES; k++)
             col[(c + k) * sp] = terms[c + k];
 }
@@ -280,6 +291,7 @@ HOT_INLINE void load(const bfo_state *st, int i, float *restrict theta)
     const int dim = st->cfg->dim;
     const size_t sp = (size_t)st->sp;
     const float *restrict col = st->pos + (size_t)i;
+#pragma GCC unroll 4
     for (int m = 0; m < dim; m++)
         theta[m] = col[(size_t)m * sp];
 }
@@ -289,6 +301,7 @@ HOT_INLINE void store(bfo_state *st, int i, const float *restrict theta)
     const int dim = st->cfg->dim;
     const size_t sp = (size_t)st->sp;
     float *restrict col = st->pos + (size_t)i;
+#pragma GCC unroll 4
     for (int m = 0; m < dim; m++)
         col[(size_t)m * sp] = theta[m];
 }
@@ -299,6 +312,7 @@ HOT_INLINE void store(bfo_state *st, int i, const float *restrict theta)
 HOT_INLINE float norm2(const float *v, int dim)
 {
     float s = 0.0f;
+#pragma GCC unroll 4
     for (int m = 0; m < dim; m++)
         s += v[m] * v[m];
     return s;
