@@ -40,7 +40,7 @@
  *   otherwise waits for twelve draws, a norm, a square root and a division.
  * - The strided copies of a bacterium's coordinates and pair terms and the
  *   norms are unrolled (#pragma GCC unroll): with the dimension known only
- *   at run time, their loop control was 8 % of a solve's instructions.
+ *   at run time, their loop control was 5 % of a solve's instructions.
  * - On x86-64 Linux the chemotaxis loop is also compiled for AVX2, picked
  *   at load time when the CPU has it (GNU target_clones; an AVX-512 clone
  *   at 512 bits gained only 2-3 %, see docs/adjustment.md).  Every clone
