@@ -69,11 +69,15 @@
 /* exp(x) for the arguments Jcc produces (x <= ~0), within 1.4 ulp: Cody-Waite
  * reduction x = n ln2 + r, |r| <= ln2/2, then Cephes' degree-6 polynomial for
  * e^r, and 2^n assembled in the exponent field.  Below -87 the true value is
- * under 1.7e-38, far below the resolution of any fitness, and 0 is returned
- * (2^n would leave the normal range).  The range test is done on the bits
- * (for x <= 0 a larger pattern is a more negative number): a float compare
- * may trap, so compilers will not turn it into a vector select.  Straight-line
- * code, so a loop calling it vectorises. */
+ * under 1.7e-38, far below the resolution of any fitness, and 0 is returned:
+ * there 2^n leaves the normal range (and x = -inf makes r NaN), so the
+ * result's bits are cleared at the end.  Clearing them there, rather than
+ * clamping x first, keeps the range test off the chain of dependent
+ * operations every evaluation waits for (3-4 % of a solve; the same bits for
+ * every one of the 2^32 inputs).  The test is done on the bits (for x <= 0 a
+ * larger pattern is a more negative number): a float compare may trap, so
+ * compilers will not turn it into a vector select.  Straight-line code, so a
+ * loop calling it vectorises. */
 HOT_INLINE float exp_neg(float x)
 {
     const float shifter = 12582912.0f;      /* 1.5 * 2^23: adding it rounds to an integer */
@@ -81,12 +85,9 @@ HOT_INLINE float exp_neg(float x)
     uint32_t xb;
     memcpy(&xb, &x, sizeof xb);
     uint32_t under = xb > minus87 ? 0xFFFFFFFFu : 0u;
-    uint32_t vb = (xb & ~under) | (minus87 & under);
-    float v;
-    memcpy(&v, &vb, sizeof v);
-    float t = v * 1.44269504f + shifter;
+    float t = x * 1.44269504f + shifter;
     float n = t - shifter;
-    float r = v - n * 0.693359375f;
+    float r = x - n * 0.693359375f;
     r = r - n * -2.12194440e-4f;
     float p = 1.9875691500e-4f;
     p = p * r + 1.3981999507e-3f;
@@ -95,7 +96,7 @@ HOT_INLINE float exp_neg(float x)
     p = p * r + 1.6666665459e-1f;
     p = p * r + 5.0000001201e-1f;
     p = p * r * r + r + 1.0f;
-    /* t's ulp is 1, so its low mantissa bits hold n + 1.5 * 2^23. */
+    /* For x >= -87 t's ulp is 1, so its low mantissa bits hold n + 1.5 * 2^23. */
     uint32_t tb;
     memcpy(&tb, &t, sizeof tb);
     uint32_t sb = (tb - 0x4B400000u + 127u) << 23;
