@@ -20,7 +20,8 @@
 #    hx_kin_inverse of the target), the reference moved by more than 1 deg, and
 #    no cycle exceeded the following-error limit.
 # 3. The simulator SIGKILLs itself mid-run (--die-after-ms): hexa-ctl
-#    quick-stops and exits 1 within three heartbeat periods (300 ms), measured
+#    quick-stops and exits 1 within 300 ms (three of the shipped heartbeat
+#    periods; the missing TPDOs, not the heartbeat, reveal it), measured
 #    on hexa-ctl's own clock from the last cycle with TPDOs (CSV t_s) to its
 #    final stderr line (t=).
 # 4. An EMCY fault injected on node 3 (0x2310): reported with code and text,
@@ -71,10 +72,20 @@ if [ $rc -eq 2 ] && grep -q 'unreachable: arm [1-6]' <<<"$out"; then ok "unreach
 # ---- running against the simulator -----------------------------------------
 # Test settings: the shipped file plus the lockstep pacing (see above).  The
 # heartbeat consumer time is on the guest's clock while the producers run on
-# simulated time (about 3x slower here), hence 1000 ms.
-CFG=$TMP/ctl.ini
+# simulated time, which the guest stretches 3x on an idle host and 8x on a
+# slow, loaded one (a SYNC every 16.5 ms for 2 ms, seen 2026-12-23).  The
+# shipped 100 ms between heartbeats then came to 825 ms of the guest's time
+# on average and once passed 1000 ms, so the producers send every 20
+# simulated ms (10 SYNCs, ~165 ms at 8x) and the consumer allows 1000 ms.
+# hexa-ctl waits up to 1 s for a cycle's TPDOs: at 40 ms, 17 of 1507 cycles
+# once went on without them (the same stretch), so that their positions in
+# the trace no longer matched the log.  Only the simulator-killed check
+# (CFG_KILL) keeps 40 ms, since its 300 ms bound is 3 missed cycles of it.
+CFG=$TMP/ctl.ini CFG_KILL=$TMP/ctl-kill.ini
 { cat apps/hexa-ctl.ini
-  printf '\n[loop]\ntpdo_wait_ms = 40\n[bus]\nheartbeat_timeout_ms = 1000\npdo_miss_limit = 3\n'; } >"$CFG"
+  printf '\n[bus]\nheartbeat_ms = 20\nheartbeat_timeout_ms = 1000\npdo_miss_limit = 3\n'; } >"$CFG"
+{ cat "$CFG"; printf '[loop]\ntpdo_wait_ms = 40\n'; } >"$CFG_KILL"
+printf '[loop]\ntpdo_wait_ms = 1000\n' >>"$CFG"
 TARGET=10,-5,200,5,0,0
 
 start_sim() {  # extra hexa-sim options; waits for its ready line
@@ -133,11 +144,13 @@ else
     bad "p2p: simulator not ready: $(cat "$TMP/sim.err")"; stop_sim
 fi
 
-# run_fault NAME SIM-OPTIONS... : hexa-ctl's status in $rc, stderr in $TMP/NAME.err
+# run_fault NAME SIM-OPTIONS... : hexa-ctl (with $CFG_KILL for NAME kill) against a
+# fresh simulator; its status in $rc, stderr in $TMP/NAME.err
 run_fault() {
-    local name=$1; shift
+    local name=$1 cfg=$CFG; shift
+    [ "$name" = kill ] && cfg=$CFG_KILL
     if ! start_sim "$@"; then rc=-1; stop_sim; return; fi
-    "$CTL" -c "$CFG" -i "$IFACE" --target $TARGET --duration 3 --settle 1 --log "$TMP/$name.csv" 2>"$TMP/$name.err"; rc=$?
+    "$CTL" -c "$cfg" -i "$IFACE" --target $TARGET --duration 3 --settle 1 --log "$TMP/$name.csv" 2>"$TMP/$name.err"; rc=$?
     stop_sim
     grep -E 'FAULT|quick stop|stopped|exit' "$TMP/$name.err" | head -8
 }
@@ -154,7 +167,7 @@ PY
 )
 if [ $rc -eq 1 ] && grep -q 'quick stop on every drive' "$TMP/kill.err" && [ "$lat" != none ] &&
    python3 -c "import sys; sys.exit(0 if float('$lat') <= 300 else 1)"; then
-    ok "simulator killed: quick stop, exit 1, $lat ms from the last TPDOs to the exit (<= 300 ms = 3 heartbeat periods)"
+    ok "simulator killed: quick stop, exit 1, $lat ms from the last TPDOs to the exit (<= 300 ms = 3 shipped heartbeat periods)"
 else
     bad "simulator killed: exit $rc, latency $lat ms: $(grep FAULT "$TMP/kill.err" | head -1)"
 fi

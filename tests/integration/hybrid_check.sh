@@ -48,12 +48,13 @@ for f in "$CALIB_DIR/calib.yaml" "$CALIB_DIR/vision.ini"; do
     [ -r "$f" ] || { fail "no $f (run tools/demo-calib --out CALIB_DIR)"; summary hybrid; exit 1; }
 done
 
-# The shipped settings plus: lockstep pacing (ctl_check.sh explains), a
-# heartbeat consumer time for the guest's clock, the calibration, and the
-# simulator's truth object as the camera.
+# The shipped settings plus: lockstep pacing and heartbeats every 20
+# simulated ms (ctl_check.sh explains both), a heartbeat consumer time for
+# the guest's clock, the calibration, and the simulator's truth object as
+# the camera.
 CFG=$TMP/ctl.ini
 { cat apps/hexa-ctl.ini
-  printf '\n[loop]\ntpdo_wait_ms = 40\n[bus]\nheartbeat_timeout_ms = 3000\n'
+  printf '\n[loop]\ntpdo_wait_ms = 40\n[bus]\nheartbeat_ms = 20\nheartbeat_timeout_ms = 3000\n'
   printf '[vision]\ncalib = %s\nconfig = %s\nleft = %s\nright = %s\n' \
       "$CALIB_DIR/calib.yaml" "$CALIB_DIR/vision.ini" "$TRUTH" "$TRUTH"; } >"$CFG"
 

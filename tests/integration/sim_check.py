@@ -137,7 +137,10 @@ def realtime_checks(a, cp):
         check(boot == b"\x00", f"boot-up of node 1 (0x701 {boot!r})")
         node = canopen.RemoteNode(1, a.eds)
         net.add_node(node)
-        node.sdo.RESPONSE_TIMEOUT = 3.0
+        # WAIT_S, not the 3 s of the other nodes (whose timeouts some checks
+        # wait out): in an emulated guest on a loaded host the realtime
+        # simulator once took longer than 3 s to answer.
+        node.sdo.RESPONSE_TIMEOUT = WAIT_S
 
         # Identity, each against the EDS read by configparser.
         dev = int.from_bytes(node.sdo.upload(0x1000, 0), "little")
@@ -215,29 +218,41 @@ def realtime_checks(a, cp):
               f"TPDO1 on the bus in the new layout: {len(f) if f else 0} bytes "
               f"(statusword {struct.unpack_from('<H', f)[0]:#06x})" if f else "no TPDO1")
 
-        def position_after(n):
+        def position_when(moved, max_frames):
+            """0x6064 from the TPDO1s that follow, at the first that satisfies
+            moved or after max_frames, and how many were read; None if they
+            stop.  A fixed number of frames would not do: how far a torque
+            moves the arm in it depends on how far the realtime physics lags
+            the SYNCs, and in an emulated guest on a loaded host the +600
+            phase of 25 frames once left the arm rising through all of the
+            -600 phase's 25."""
             fr.drain(0x181)
-            last = None
-            for _ in range(n):
+            pos = None
+            for n in range(1, max_frames + 1):
                 f = fr.get(0x181)
                 if f is None or len(f) != 6:
-                    return None
-                last = struct.unpack_from("<i", f, 2)[0]
-            return last
+                    return None, n
+                pos = struct.unpack_from("<i", f, 2)[0]
+                if moved(pos):
+                    break
+            return pos, n
 
-        p0 = position_after(2)
+        def never(_pos):
+            return False
+
+        p0, _ = position_when(never, 2)
         r1["Target torque"].raw = 600
         r1.update()
-        p1 = position_after(25)
+        p1, n1 = position_when(lambda pos: p0 is not None and pos > p0 + 500, 500)
         r1["Target torque"].raw = -600
         r1.update()
-        p2 = position_after(25)
+        p2, n2 = position_when(lambda pos: p1 is not None and pos < p1 - 500, 500)
         r1["Target torque"].raw = 0
         r1.update()
-        position_after(5)
+        position_when(never, 5)
         ok = None not in (p0, p1, p2)
-        check(ok and p1 > p0 + 500, f"+600 per mille: 0x6064 rises {p0} -> {p1}")
-        check(ok and p2 < p1 - 500, f"-600 per mille: 0x6064 falls {p1} -> {p2}")
+        check(ok and p1 > p0 + 500, f"+600 per mille: 0x6064 rises {p0} -> {p1} ({n1} TPDO1s)")
+        check(ok and p2 < p1 - 500, f"-600 per mille: 0x6064 falls {p1} -> {p2} ({n2} TPDO1s)")
         tq = int.from_bytes(node.sdo.upload(0x6077, 0), "little", signed=True)
         check(tq == 0, f"0x6077 torque actual {tq} after the command went back to 0")
 
