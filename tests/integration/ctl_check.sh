@@ -81,11 +81,14 @@ if [ $rc -eq 2 ] && grep -q 'unreachable: arm [1-6]' <<<"$out"; then ok "unreach
 # once went on without them (the same stretch), so that their positions in
 # the trace no longer matched the log.  Only the simulator-killed check
 # (CFG_KILL) keeps 40 ms, since its 300 ms bound is 3 missed cycles of it.
+ctl_cfg() {  # TPDO_WAIT_MS
+    cat apps/hexa-ctl.ini
+    printf '\n[bus]\nheartbeat_ms = 20\nheartbeat_timeout_ms = 1000\npdo_miss_limit = 3\n'
+    printf '[loop]\ntpdo_wait_ms = %s\n' "$1"
+}
 CFG=$TMP/ctl.ini CFG_KILL=$TMP/ctl-kill.ini
-{ cat apps/hexa-ctl.ini
-  printf '\n[bus]\nheartbeat_ms = 20\nheartbeat_timeout_ms = 1000\npdo_miss_limit = 3\n'; } >"$CFG"
-{ cat "$CFG"; printf '[loop]\ntpdo_wait_ms = 40\n'; } >"$CFG_KILL"
-printf '[loop]\ntpdo_wait_ms = 1000\n' >>"$CFG"
+ctl_cfg 1000 >"$CFG"
+ctl_cfg 40 >"$CFG_KILL"
 TARGET=10,-5,200,5,0,0
 
 start_sim() {  # extra hexa-sim options; waits for its ready line
@@ -144,11 +147,10 @@ else
     bad "p2p: simulator not ready: $(cat "$TMP/sim.err")"; stop_sim
 fi
 
-# run_fault NAME SIM-OPTIONS... : hexa-ctl (with $CFG_KILL for NAME kill) against a
-# fresh simulator; its status in $rc, stderr in $TMP/NAME.err
+# run_fault NAME CTL-CONFIG SIM-OPTIONS... : hexa-ctl against a fresh
+# simulator; its status in $rc, stderr in $TMP/NAME.err
 run_fault() {
-    local name=$1 cfg=$CFG; shift
-    [ "$name" = kill ] && cfg=$CFG_KILL
+    local name=$1 cfg=$2; shift 2
     if ! start_sim "$@"; then rc=-1; stop_sim; return; fi
     "$CTL" -c "$cfg" -i "$IFACE" --target $TARGET --duration 3 --settle 1 --log "$TMP/$name.csv" 2>"$TMP/$name.err"; rc=$?
     stop_sim
@@ -156,7 +158,7 @@ run_fault() {
 }
 
 # ---- 3. simulator killed -----------------------------------------------------
-run_fault kill --die-after-ms 1000
+run_fault kill "$CFG_KILL" --die-after-ms 1000
 lat=$(python3 - "$TMP/kill.csv" "$TMP/kill.err" <<'PY'
 import csv, re, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
@@ -173,7 +175,7 @@ else
 fi
 
 # ---- 4. EMCY -------------------------------------------------------------------
-run_fault emcy --fault 3:emcy@600:0x2310
+run_fault emcy "$CFG" --fault 3:emcy@600:0x2310
 if [ $rc -eq 1 ] && grep -q 'node 3 (arm 3): EMCY 0x2310 continuous over-current' "$TMP/emcy.err" &&
    grep -q 'quick stop on every drive' "$TMP/emcy.err"; then
     ok "EMCY 0x2310 on node 3 reported, quick stop, exit 1"
@@ -182,7 +184,7 @@ else
 fi
 
 # ---- 5. heartbeat lost ---------------------------------------------------------
-run_fault hb --fault 5:no-heartbeat@600
+run_fault hb "$CFG" --fault 5:no-heartbeat@600
 if [ $rc -eq 1 ] && grep -q 'node 5 (arm 5): heartbeat lost' "$TMP/hb.err"; then
     ok "no heartbeat from node 5: reported, exit 1"
 else
