@@ -54,7 +54,7 @@ done
 # the camera.
 CFG=$TMP/ctl.ini
 { cat apps/hexa-ctl.ini
-  printf '\n[loop]\ntpdo_wait_ms = 40\n[bus]\nheartbeat_ms = 20\nheartbeat_timeout_ms = 3000\n'
+  printf '\n[loop]\ntpdo_wait_ms = 1000\n[bus]\nheartbeat_ms = 20\nheartbeat_timeout_ms = 3000\n'
   printf '[vision]\ncalib = %s\nconfig = %s\nleft = %s\nright = %s\n' \
       "$CALIB_DIR/calib.yaml" "$CALIB_DIR/vision.ini" "$TRUTH" "$TRUTH"; } >"$CFG"
 

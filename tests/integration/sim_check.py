@@ -107,6 +107,16 @@ def wait_sdo(node, index, sub, pred, tries=200):
     return v
 
 
+def add_node(net, node_id, eds):
+    """A remote node on net whose SDO client waits WAIT_S for an answer: in
+    an emulated guest on a loaded host the simulator has taken longer than
+    3 s to answer, in realtime mode on node 1 and on node 3."""
+    node = canopen.RemoteNode(node_id, eds)
+    net.add_node(node)
+    node.sdo.RESPONSE_TIMEOUT = WAIT_S
+    return node
+
+
 def enable_cst(node):
     node.sdo.download(0x6060, 0, struct.pack("<b", 10))
     for cw, want in ((0x06, 0x21), (0x07, 0x23), (0x0F, 0x27)):
@@ -135,12 +145,7 @@ def realtime_checks(a, cp):
             return
         boot = fr.get(0x701)
         check(boot == b"\x00", f"boot-up of node 1 (0x701 {boot!r})")
-        node = canopen.RemoteNode(1, a.eds)
-        net.add_node(node)
-        # WAIT_S, not the 3 s of the other nodes (whose timeouts some checks
-        # wait out): in an emulated guest on a loaded host the realtime
-        # simulator once took longer than 3 s to answer.
-        node.sdo.RESPONSE_TIMEOUT = WAIT_S
+        node = add_node(net, 1, a.eds)
 
         # Identity, each against the EDS read by configparser.
         dev = int.from_bytes(node.sdo.upload(0x1000, 0), "little")
@@ -259,9 +264,7 @@ def realtime_checks(a, cp):
         r1.stop()
 
         # Faults.
-        n2 = canopen.RemoteNode(2, a.eds)
-        net.add_node(n2)
-        n2.sdo.RESPONSE_TIMEOUT = 3.0
+        n2 = add_node(net, 2, a.eds)
         try:
             n2.sdo.upload(0x1000, 0)
             check(False, "node 2 (sdo-abort) answered an SDO upload")
@@ -273,15 +276,11 @@ def realtime_checks(a, cp):
         check(ok and code == 0x3210 and reg & 0x01 and reg & 0x04,
               f"node 3 EMCY at 300 ms: code {code:#06x}, register {reg:#04x} "
               "(generic + voltage)")
-        n3 = canopen.RemoteNode(3, a.eds)
-        net.add_node(n3)
-        n3.sdo.RESPONSE_TIMEOUT = 3.0
+        n3 = add_node(net, 3, a.eds)
         sw3 = int.from_bytes(n3.sdo.upload(0x6041, 0), "little")
         check(sw3 & 0x4F == 0x08, f"node 3 statusword {sw3:#06x}: Fault")
 
-        n4 = canopen.RemoteNode(4, a.eds)
-        net.add_node(n4)
-        n4.sdo.RESPONSE_TIMEOUT = 3.0
+        n4 = add_node(net, 4, a.eds)
         n4.sdo.download(0x1017, 0, struct.pack("<H", 20))
         fr.drain(0x704)
         check(fr.get(0x704) is not None, "node 4 heartbeat with 0x1017 = 20 ms")
@@ -294,10 +293,9 @@ def realtime_checks(a, cp):
                 break
         check(got < 200, f"node 4 stops its heartbeat on SIGUSR1 ({got} after the signal)")
 
-        n5 = canopen.RemoteNode(5, a.eds)
-        net.add_node(n5)
-        n5.sdo.RESPONSE_TIMEOUT = 1.0
+        n5 = add_node(net, 5, a.eds)
         ok = int.from_bytes(n5.sdo.upload(0x1000, 0), "little") == dev
+        n5.sdo.RESPONSE_TIMEOUT = 1.0  # waited out below, up to 20 times
         sim.signal(signal.SIGUSR2)
         silent = False
         for _ in range(20):  # until the signal has been handled
@@ -341,9 +339,7 @@ def lockstep_trace(a, seed, syncs=120):
             return None
         nodes = []
         for i in ids:
-            n = canopen.RemoteNode(i, a.eds)
-            net.add_node(n)
-            n.sdo.RESPONSE_TIMEOUT = 3.0
+            n = add_node(net, i, a.eds)
             nodes.append(n)
         net.nmt.state = "OPERATIONAL"
         for n in nodes:
