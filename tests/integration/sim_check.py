@@ -136,7 +136,9 @@ def realtime_checks(a, cp):
     cfg = os.path.join(tempfile.mkdtemp(), "uncoupled.ini")
     with open(cfg, "w") as fh:
         fh.write("[dynamics]\nplate_coupling = false\n[truth]\nname = /wrong-name\n")
-    sim = Sim(a.sim, a.iface, "-c", cfg, "--truth", truth, "--fault", "2:sdo-abort",
+    # -v: the simulator's counters (overruns, frames it could not send) end
+    # up in the SIGTERM check's message, also after a failure.
+    sim = Sim(a.sim, a.iface, "-v", "-c", cfg, "--truth", truth, "--fault", "2:sdo-abort",
               "--fault", "3:emcy@300:0x3210", "--fault", "4:no-heartbeat@usr1",
               "--fault", "5:silent@usr2")
     try:
@@ -305,6 +307,8 @@ def realtime_checks(a, cp):
                 silent = True
                 break
         check(ok and silent, "node 5 answers, then goes silent on SIGUSR2 (SDO timeout)")
+    except Exception as e:  # reported here, so that the simulator's account follows
+        check(False, f"realtime checks: {e!r}")
     finally:
         net.sync.stop()
         rc, err = sim.stop()
