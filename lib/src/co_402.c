@@ -256,6 +256,13 @@ static bool expired(uint64_t since_ns, uint64_t now_ns, uint32_t timeout_ms)
     return now_ns > since_ns && now_ns - since_ns >= (uint64_t)timeout_ms * 1000000u;
 }
 
+/* Operation enabled counts only in the configured mode (the header's first
+ * safety rule), however the drive got there. */
+static bool mode_confirmed(const hx_402 *d)
+{
+    return d->mode_display == (int8_t)d->cfg.mode;
+}
+
 /* The request drops to what the drive does now; it never climbs back alone. */
 static void settle_at(hx_402 *d, hx_402_state s)
 {
@@ -307,7 +314,8 @@ int hx_402_process(hx_402 *d, uint64_t now_ns, hx_402_output *out)
     }
     d->last_fault = fault;
 
-    if (s != HX_402_OPERATION_ENABLED || d->target != HX_402_OPERATION_ENABLED)
+    if (s != HX_402_OPERATION_ENABLED || d->target != HX_402_OPERATION_ENABLED ||
+        !mode_confirmed(d))
         d->enabled = false;
 
     if (d->pending != HX_402_TR_NONE) {
@@ -326,14 +334,21 @@ int hx_402_process(hx_402 *d, uint64_t now_ns, hx_402_output *out)
             d->reset_phase = 0;
             settle_at(d, s);
         }
-    } else if (d->resting && !at_target(d, s)) {
+    } else if ((d->resting && !at_target(d, s)) ||
+               (d->waiting_mode && s != HX_402_SWITCHED_ON)) {
+        /* Waiting for the mode, the object holds Switched on (transition 4
+         * is the only one that waits), so any other state is uncommanded. */
         out->events |= HX_402_EV_UNEXPECTED;
         d->resting = false;
+        d->waiting_mode = false;
         settle_at(d, s);
     }
 
+    /* A drive that rose to Operation enabled on its own before its mode
+     * was confirmed is taken back to Switched on (transition 5). */
+    const bool oe_unconfirmed = s == HX_402_OPERATION_ENABLED && !mode_confirmed(d);
     if (d->pending == HX_402_TR_NONE && !d->stalled && !(out->events & HX_402_EV_TIMEOUT)) {
-        if (at_target(d, s)) {
+        if (at_target(d, s) && !oe_unconfirmed) {
             /* After an unexpected change the request was lowered to where
              * the drive is: that is not a success to report. */
             if (!d->resting && !(out->events & HX_402_EV_UNEXPECTED))
@@ -353,7 +368,11 @@ int hx_402_process(hx_402 *d, uint64_t now_ns, hx_402_output *out)
             }
         } else {
             step st = plan(s, d->target);
-            if (st.tr == HX_402_TR_4 && d->mode_display != (int8_t)d->cfg.mode) {
+            if (oe_unconfirmed && st.tr == HX_402_TR_NONE) {
+                st = (step){HX_402_TR_5, HX_402_CW_SWITCH_ON, HX_402_SWITCHED_ON};
+                d->resting = false;
+            }
+            if (st.tr == HX_402_TR_4 && !mode_confirmed(d)) {
                 out->mode_request = d->cfg.mode;
                 if (!d->waiting_mode) {
                     d->waiting_mode = true;
@@ -370,7 +389,8 @@ int hx_402_process(hx_402 *d, uint64_t now_ns, hx_402_output *out)
         }
     }
 
-    if (s == HX_402_OPERATION_ENABLED && d->target == HX_402_OPERATION_ENABLED && !d->enabled) {
+    if (s == HX_402_OPERATION_ENABLED && d->target == HX_402_OPERATION_ENABLED &&
+        !oe_unconfirmed && !d->enabled) {
         d->enabled = true;
         d->user_torque = 0;
         d->user_position = d->actual_position;

@@ -512,6 +512,64 @@ static void test_unexpected_drop(void **state)
     assert_int_equal(r.out.events, HX_402_EV_UNEXPECTED);
 }
 
+/* While the object waits for the mode it holds Switched on: a drop the
+ * drive makes then is just as uncommanded as one from rest. */
+static void test_unexpected_drop_while_waiting_for_mode(void **state)
+{
+    (void)state;
+    rig r;
+    rig_init(&r, HX_402_MODE_CST);
+    step(&r, SW_SOD, 0x00);
+    hx_402_request(&r.d, HX_402_OPERATION_ENABLED);
+    step(&r, SW_SOD, 0x06);
+    step(&r, SW_RTSO, 0x07);
+    step(&r, SW_SO, 0x07);
+    assert_int_equal(r.out.mode_request, HX_402_MODE_CST);
+    step(&r, SW_SOD, 0x00);
+    assert_int_equal(r.out.events, HX_402_EV_UNEXPECTED);
+    for (int i = 0; i < 3; i++) {
+        step(&r, SW_SOD, 0x00); /* the request was lowered: no climbing back */
+        assert_int_equal(r.out.events, 0);
+    }
+}
+
+/* A drive that enables itself before its mode is confirmed gets no
+ * setpoints: it is taken back to Switched on (transition 5, controlword
+ * 0x0007), and enabled only after the confirmation. */
+static void test_uncommanded_enable_without_mode(void **state)
+{
+    (void)state;
+    rig r;
+    rig_init(&r, HX_402_MODE_CST);
+    step(&r, SW_SOD, 0x00);
+    hx_402_request(&r.d, HX_402_OPERATION_ENABLED);
+    step(&r, SW_SOD, 0x06);
+    step(&r, SW_RTSO, 0x07);
+    step(&r, SW_SO, 0x07);
+    r.pos = 4321;
+    step(&r, SW_OE, 0x07);
+    assert_int_equal(r.out.events, HX_402_EV_UNEXPECTED);
+    assert_int_equal(r.out.target_torque, 0);
+    assert_int_equal(r.out.target_position, 4321);
+    assert_int_equal(hx_402_set_targets(&r.d, 500, 0), HX_ESTATE);
+    step(&r, SW_OE, 0x07);
+    assert_int_equal(r.out.events & HX_402_EV_ENABLED, 0);
+    step(&r, SW_SO, 0x07);
+    assert_int_equal(r.out.mode_request, HX_402_MODE_CST);
+    hx_402_mode_display(&r.d, 10);
+    step(&r, SW_SO, 0x0F);
+    step(&r, SW_OE, 0x0F);
+    assert_int_equal(r.out.events, HX_402_EV_REACHED | HX_402_EV_ENABLED);
+    assert_int_equal(hx_402_set_targets(&r.d, 500, 0), HX_OK);
+    step(&r, SW_OE, 0x0F);
+    assert_int_equal(r.out.target_torque, 500);
+    /* A mode read back changed under an enabled drive takes the setpoints
+     * away again. */
+    hx_402_mode_display(&r.d, 8);
+    step(&r, SW_OE, 0x07);
+    assert_int_equal(r.out.target_torque, 0);
+}
+
 /* ---- long run against a fake drive ------------------------------------------ */
 
 /* The drive side of CiA 402, from its transition table: the state after a
@@ -627,6 +685,8 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_set_mode_needs_new_confirmation),
     cmocka_unit_test(test_targets_follow_actual_until_enabled),
     cmocka_unit_test(test_unexpected_drop),
+    cmocka_unit_test(test_unexpected_drop_while_waiting_for_mode),
+    cmocka_unit_test(test_uncommanded_enable_without_mode),
     cmocka_unit_test(test_fake_drive_tour),
 };
 HX_TEST_MAIN("co_402", tests)

@@ -14,8 +14,9 @@
  * - Operation is enabled only once the mode of operation read back from
  *   0x6061 (hx_402_mode_display) equals the configured mode; until then the
  *   output asks for the mode to be written (mode_request) and holds
- *   Switched on.  The SDO transfers are the caller's (co_boot does them at
- *   boot).
+ *   Switched on; a drive found in Operation enabled without it (it enabled
+ *   itself, or the read-back changed) is taken back to Switched on.  The
+ *   SDO transfers are the caller's (co_boot does them at boot).
  * - Outside Operation enabled, and in the cycles that enable it, the targets
  *   are forced to the actual values: torque 0, position = 0x6064.  When the
  *   drive reports Operation enabled, the caller's targets restart from
@@ -25,8 +26,9 @@
  *   hx_402_request.  A request made while in Fault performs the fault reset
  *   (controlword bit 7 low for a cycle, then high for a cycle, then low).
  * - A state change the object did not command (external quick stop, STO,
- *   ...) raises HX_402_EV_UNEXPECTED and lowers the request to the state
- *   the drive is in; it does not climb back on its own.
+ *   ...), at rest or while it waits for the mode, raises
+ *   HX_402_EV_UNEXPECTED and lowers the request to the state the drive is
+ *   in; it does not climb back on its own.
  */
 #ifndef HEXAVIS_CO_402_H
 #define HEXAVIS_CO_402_H
