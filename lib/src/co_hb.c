@@ -22,9 +22,7 @@ static void node_reset(hx_hb_node *n)
     n->rx_bad_ns = 0;
     n->rx_bootup = false;
     n->rx_bootup_ns = 0;
-    n->rx_hb = false;
-    n->rx_state = HX_NMT_STATE_UNKNOWN;
-    n->rx_hb_ns = 0;
+    n->rx_runs = 0;
 }
 
 int hx_hb_consumer_init(hx_hb_consumer *hb, const hx_hb_config *cfg,
@@ -77,6 +75,34 @@ static hx_hb_node *find(const hx_hb_consumer *hb, uint8_t node_id, size_t *index
     return NULL;
 }
 
+/* Extends the newest run when the heartbeat continues it: the same state,
+ * in time (a frame of unknown time counts as in time: it is handled at
+ * process()'s now, as is the run it joins). */
+static void store_heartbeat(hx_hb_node *n, hx_nmt_state state, uint64_t t_ns)
+{
+    hx_hb_run *last = n->rx_runs > 0 ? &n->rx_run[n->rx_runs - 1] : NULL;
+    const bool in_time = last != NULL &&
+                         (t_ns == 0 || last->last_ns == 0 || n->timeout_ms == 0 ||
+                          t_ns <= last->last_ns ||
+                          t_ns - last->last_ns < n->timeout_ms * NS_PER_MS);
+    if (in_time && last->state == state) {
+        if (t_ns == 0 || last->last_ns == 0 || t_ns > last->last_ns)
+            last->last_ns = t_ns;
+        return;
+    }
+    if (n->rx_runs == HX_HB_RUNS) {
+        /* Full: the newest run takes the frame (see the header).  After a
+         * gap the run starts again at the frame, so that the gap is still
+         * seen, from the run before. */
+        last->state = state;
+        last->last_ns = t_ns;
+        if (!in_time)
+            last->first_ns = t_ns;
+        return;
+    }
+    n->rx_run[n->rx_runs++] = (hx_hb_run){state, t_ns, t_ns};
+}
+
 bool hx_hb_consumer_rx(hx_hb_consumer *hb, const hx_can_frame *f)
 {
     if (hb == NULL || f == NULL || hb->nodes == NULL || !hx_co_frame_is_sff_data(f) ||
@@ -98,11 +124,9 @@ bool hx_hb_consumer_rx(hx_hb_consumer *hb, const hx_can_frame *f)
          * supersedes it. */
         n->rx_bootup = true;
         n->rx_bootup_ns = f->timestamp_ns;
-        n->rx_hb = false;
+        n->rx_runs = 0;
     } else {
-        n->rx_hb = true;
-        n->rx_state = state;
-        n->rx_hb_ns = f->timestamp_ns;
+        store_heartbeat(n, state, f->timestamp_ns);
     }
     return true;
 }
@@ -143,8 +167,8 @@ static bool node_step(hx_hb_consumer *hb, size_t i, uint64_t now_ns, hx_hb_event
         uint64_t t_ref = now_ns;
         if (n->rx_bootup)
             t_ref = frame_time(n->rx_bootup_ns, now_ns);
-        else if (n->rx_hb)
-            t_ref = frame_time(n->rx_hb_ns, now_ns);
+        else if (n->rx_runs > 0)
+            t_ref = frame_time(n->rx_run[0].first_ns, now_ns);
 
         if (n->mon == HX_HB_NODE_ACTIVE && n->timeout_ms != 0) {
             uint64_t deadline = n->last_ns + n->timeout_ms * NS_PER_MS;
@@ -172,12 +196,15 @@ static bool node_step(hx_hb_consumer *hb, size_t i, uint64_t now_ns, hx_hb_event
             make_event(ev, unseen ? HX_HB_EVENT_FIRST_HEARD : HX_HB_EVENT_BOOTUP, i, n, prev, t);
             return true;
         }
-        if (n->rx_hb) {
-            uint64_t t = frame_time(n->rx_hb_ns, now_ns);
+        if (n->rx_runs > 0) {
+            const hx_hb_run run = n->rx_run[0];
+            uint64_t t = frame_time(run.first_ns, now_ns);
             hx_hb_node_state mon = n->mon;
-            n->rx_hb = false;
-            n->nmt = n->rx_state;
-            n->last_ns = t;
+            n->rx_runs--;
+            for (uint8_t k = 0; k < n->rx_runs; k++)
+                n->rx_run[k] = n->rx_run[k + 1];
+            n->nmt = run.state;
+            n->last_ns = frame_time(run.last_ns, now_ns);
             n->mon = HX_HB_NODE_ACTIVE;
             hx_hb_event_kind kind = HX_HB_EVENT_NONE;
             if (unseen)

@@ -191,6 +191,66 @@ static void test_stamped_frames_processed_late(void **state)
     expect_event(&x, t1 + 420 * MS, HX_HB_EVENT_TIMEOUT, 1, OP, OP, t1 + 400 * MS);
 }
 
+/* Several heartbeats stored before one process(): each counts from the one
+ * before it, as if process() had run after every frame (node 1, 100 ms). */
+static void test_many_frames_before_one_process(void **state)
+{
+    (void)state;
+    fix x;
+    fix_init(&x, 0);
+    const uint64_t t1 = T0 + 1 * MS;
+    hb(&x, 1, 0x05, t1);
+    expect_event(&x, t1, HX_HB_EVENT_FIRST_HEARD, 1, OP, UNK, t1);
+    /* every 90 ms: never late, though t1 + 180 is 180 ms after the last
+     * heartbeat process() saw */
+    hb(&x, 1, 0x05, t1 + 90 * MS);
+    hb(&x, 1, 0x05, t1 + 180 * MS);
+    expect_none(&x, t1 + 185 * MS);
+    expect_none(&x, t1 + 280 * MS - 1);
+    /* a gap inside the batch: t1 + 270, then t1 + 380 (deadline t1 + 370),
+     * then t1 + 470 and a change to pre-operational at t1 + 560 */
+    hb(&x, 1, 0x05, t1 + 270 * MS);
+    hb(&x, 1, 0x05, t1 + 380 * MS);
+    hb(&x, 1, 0x05, t1 + 470 * MS);
+    hb(&x, 1, 0x7F, t1 + 560 * MS);
+    hb(&x, 1, 0x7F, t1 + 650 * MS);
+    expect_event(&x, t1 + 655 * MS, HX_HB_EVENT_TIMEOUT, 1, OP, OP, t1 + 370 * MS);
+    expect_event(&x, t1 + 655 * MS, HX_HB_EVENT_RECOVERED, 1, OP, OP, t1 + 380 * MS);
+    expect_event(&x, t1 + 655 * MS, HX_HB_EVENT_STATE_CHANGE, 1, PRE, OP, t1 + 560 * MS);
+    expect_none(&x, t1 + 655 * MS);
+    /* armed from the last of them */
+    expect_none(&x, t1 + 750 * MS - 1);
+    expect_event(&x, t1 + 750 * MS, HX_HB_EVENT_TIMEOUT, 1, PRE, PRE, t1 + 750 * MS);
+}
+
+/* More runs than a record holds: the newest takes the further frames.  A
+ * state change among them is lost, and a gap among them is still seen:
+ * from the run before, so the timeout is reported at that run's deadline. */
+static void test_runs_overflow_reports_not_hides(void **state)
+{
+    (void)state;
+    fix x;
+    fix_init(&x, 0);
+    const uint64_t t1 = T0 + 1 * MS;
+    hb(&x, 1, 0x05, t1);
+    expect_event(&x, t1, HX_HB_EVENT_FIRST_HEARD, 1, OP, UNK, t1);
+    /* states alternate every 50 ms: one run each, the fourth run is the
+     * last the record holds */
+    hb(&x, 1, 0x7F, t1 + 50 * MS);
+    hb(&x, 1, 0x05, t1 + 100 * MS);
+    hb(&x, 1, 0x7F, t1 + 150 * MS);
+    hb(&x, 1, 0x05, t1 + 200 * MS);
+    hb(&x, 1, 0x7F, t1 + 250 * MS); /* in time: the change to OP is lost */
+    hb(&x, 1, 0x05, t1 + 400 * MS); /* 150 ms after the last: a gap */
+    const uint64_t now = t1 + 410 * MS;
+    expect_event(&x, now, HX_HB_EVENT_STATE_CHANGE, 1, PRE, OP, t1 + 50 * MS);
+    expect_event(&x, now, HX_HB_EVENT_STATE_CHANGE, 1, OP, PRE, t1 + 100 * MS);
+    expect_event(&x, now, HX_HB_EVENT_STATE_CHANGE, 1, PRE, OP, t1 + 150 * MS);
+    expect_event(&x, now, HX_HB_EVENT_TIMEOUT, 1, PRE, PRE, t1 + 250 * MS);
+    expect_event(&x, now, HX_HB_EVENT_RECOVERED, 1, OP, PRE, t1 + 400 * MS);
+    expect_none(&x, now);
+}
+
 static void test_unstamped_frame_uses_process_time(void **state)
 {
     (void)state;
@@ -428,6 +488,8 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_timeout_edge_and_recovery),
     cmocka_unit_test(test_heartbeat_rearms),
     cmocka_unit_test(test_stamped_frames_processed_late),
+    cmocka_unit_test(test_many_frames_before_one_process),
+    cmocka_unit_test(test_runs_overflow_reports_not_hides),
     cmocka_unit_test(test_unstamped_frame_uses_process_time),
     cmocka_unit_test(test_never_seen_edge),
     cmocka_unit_test(test_never_seen_separate_from_timeout),

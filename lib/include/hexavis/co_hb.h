@@ -19,7 +19,14 @@
  * The time of a frame is its timestamp_ns, or the now_ns of the process()
  * call that handles it when the timestamp is 0 (unknown).  Stored frames are
  * handled before the deadlines are checked, so a heartbeat received before a
- * deadline counts even when process() runs after it.
+ * deadline counts even when process() runs after it, however many arrived
+ * in between: rx() keeps them as runs (a run is heartbeats in one NMT state,
+ * each within timeout_ms of the one before), and process() reports the runs
+ * in order, as it would have had it run after every frame.  Up to
+ * HX_HB_RUNS runs are kept between two process() calls; past that the
+ * newest run takes the further frames: a state change among them can go
+ * unreported and two timeouts can be reported as one, at the earlier
+ * deadline, but a timeout is never hidden.
  */
 #ifndef HEXAVIS_CO_HB_H
 #define HEXAVIS_CO_HB_H
@@ -76,6 +83,16 @@ typedef struct hx_hb_node_config {
                               supervision (state and boot-up still reported) */
 } hx_hb_node_config;
 
+/** Runs of heartbeats a node record holds between two process() calls. */
+#define HX_HB_RUNS 4
+
+/** Heartbeats in one NMT state, each within timeout_ms of the one before. */
+typedef struct hx_hb_run {
+    hx_nmt_state state;
+    uint64_t first_ns; /* frame times; 0 = unknown, process()'s now_ns */
+    uint64_t last_ns;
+} hx_hb_run;
+
 /** Caller-owned per-node record; read it through the accessors. */
 typedef struct hx_hb_node {
     uint8_t node_id;
@@ -89,9 +106,8 @@ typedef struct hx_hb_node {
     uint64_t rx_bad_ns;
     bool rx_bootup;        /* a boot-up arrived */
     uint64_t rx_bootup_ns;
-    bool rx_hb;            /* a heartbeat arrived (the latest one is kept) */
-    hx_nmt_state rx_state;
-    uint64_t rx_hb_ns;
+    uint8_t rx_runs;       /* heartbeat runs stored, oldest first */
+    hx_hb_run rx_run[HX_HB_RUNS];
 } hx_hb_node;
 
 typedef struct hx_hb_config {
