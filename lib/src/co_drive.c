@@ -225,10 +225,18 @@ int hx_drive_process(hx_drive *d, uint64_t now_ns, hx_can_frame *tx, size_t cap,
 
     op = hx_nmt_slave_pdo_allowed(&d->nmt);
     hx_pdo_slave_process_rx(&d->pdo, now_ns, op, &ev);
-    d->emcy_reg_extra = 0;
+    /* Of a right and a wrong frame handled in one call the order is not
+     * known: the error stands until a right one comes alone. */
+    if (ev & (HX_PDO_SLAVE_EV_RPDO_SHORT | HX_PDO_SLAVE_EV_RPDO_LONG))
+        d->rpdo_length_error = true;
+    else if ((ev & HX_PDO_SLAVE_EV_RPDO_OK) || !op)
+        d->rpdo_length_error = false;
+    const uint8_t comm_before = d->emcy_reg_extra;
+    d->emcy_reg_extra = d->rpdo_length_error ? HX_EMCY_REG_COMMUNICATION : 0u;
     for (k = 0; k < HX_PDO_SLAVE_N; k++)
         if (d->pdo.rpdo[k].timed_out)
             d->emcy_reg_extra = HX_EMCY_REG_COMMUNICATION;
+    const bool comm_cleared = comm_before != 0 && d->emcy_reg_extra == 0;
     update_register(d);
     if (ev & HX_PDO_SLAVE_EV_RPDO_SHORT)
         emcy(d, EMCY_RPDO_SHORT, tx, n);
@@ -244,6 +252,8 @@ int hx_drive_process(hx_drive *d, uint64_t now_ns, hx_can_frame *tx, size_t cap,
     if (ev & HX_402_DRIVE_EV_FAULT)
         emcy(d, hx_402_drive_error_code(&d->axis), tx, n);
     if (ev & HX_402_DRIVE_EV_FAULT_RESET)
+        emcy(d, EMCY_RESET, tx, n);
+    else if (comm_cleared && d->error_register == 0)
         emcy(d, EMCY_RESET, tx, n);
 
     hx_pdo_slave_process_tx(&d->pdo, now_ns, op, &tx[*n], cap - *n, &k);

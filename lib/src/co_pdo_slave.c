@@ -319,6 +319,8 @@ bool hx_pdo_slave_rx(hx_pdo_slave *p, const hx_can_frame *f)
         if (f->dlc > len) {
             p->rx_long++;
             p->pending_events |= HX_PDO_SLAVE_EV_RPDO_LONG;
+        } else {
+            p->pending_events |= HX_PDO_SLAVE_EV_RPDO_OK;
         }
         memcpy(d->rx_data, f->data, HX_CAN_MAX_DLC);
         d->rx_dlc = len;
@@ -362,7 +364,7 @@ int hx_pdo_slave_process_rx(hx_pdo_slave *p, uint64_t now_ns, bool operational,
 {
     if (p == NULL || events == NULL || p->od == NULL)
         return HX_EINVAL;
-    *events = p->pending_events;
+    *events = operational ? p->pending_events : 0u;
     p->pending_events = 0;
     for (unsigned k = 0; k < HX_PDO_SLAVE_N; k++) {
         hx_pdo_slave_pdo *d = &p->rpdo[k];

@@ -505,6 +505,64 @@ static void test_states_gate_services(void **state)
     assert_int_equal(hx_drive_process(&r.d, r.t, tx, 2, &n), HX_ENOSPC);
 }
 
+static uint8_t read_error_register(rig *r)
+{
+    uint8_t v = 0xFF;
+    assert_int_equal(hx_sdo_client_upload_value(&r->sdo, 0x1001, 0), HX_OK);
+    assert_int_equal(sdo_run(r), HX_OK);
+    assert_int_equal(hx_sdo_client_value_u8(&r->sdo, &v), HX_OK);
+    return v;
+}
+
+static void rpdo1(rig *r, uint8_t dlc)
+{
+    hx_can_frame f;
+    hx_co_frame_init(&f, 0x200u + NODE, dlc);
+    to_drive(r, &f);
+}
+
+/* RPDO1 maps 0x6040 and 0x6071 (EDS 0x1600): 4 bytes.  Length errors are
+ * CiA 301 EMCYs 0x8210/0x8220 with error register bits generic (0x01) and
+ * communication (0x10); none in pre-operational, where PDOs do not exist;
+ * when the right length comes back, 0x1001 clears and EMCY 0x0000 says so. */
+static void test_rpdo_length_emcy(void **state)
+{
+    (void)state;
+    rig r;
+    hx_can_frame f;
+    rig_init(&r);
+    drive_step(&r); /* boot-up: pre-operational */
+    rpdo1(&r, 3);
+    drive_step(&r);
+    assert_int_equal(r.n_emcy, 0u);
+    assert_int_equal(read_error_register(&r), 0x00);
+
+    hx_nmt_encode(HX_NMT_CMD_START, NODE, &f);
+    to_drive(&r, &f);
+    drive_step(&r);
+    assert_int_equal(hx_drive_nmt_state(&r.d), HX_NMT_STATE_OPERATIONAL);
+    rpdo1(&r, 3);
+    drive_step(&r);
+    assert_int_equal(r.n_emcy, 1u);
+    assert_int_equal(r.emcy[0].error_code, 0x8210);
+    assert_int_equal(r.emcy[0].error_register, 0x11);
+    assert_int_equal(read_error_register(&r), 0x11);
+    rpdo1(&r, 5);
+    drive_step(&r);
+    assert_int_equal(r.n_emcy, 2u);
+    assert_int_equal(r.emcy[1].error_code, 0x8220);
+    assert_int_equal(r.emcy[1].error_register, 0x11);
+    rpdo1(&r, 4);
+    drive_step(&r);
+    assert_int_equal(r.n_emcy, 3u);
+    assert_int_equal(r.emcy[2].error_code, 0x0000);
+    assert_int_equal(r.emcy[2].error_register, 0x00);
+    assert_int_equal(read_error_register(&r), 0x00);
+    rpdo1(&r, 4);
+    drive_step(&r);
+    assert_int_equal(r.n_emcy, 3u);
+}
+
 static void test_init_rejects(void **state)
 {
     (void)state;
@@ -524,6 +582,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_remap_rules),
     cmocka_unit_test(test_remapped_tpdo_on_sync),
     cmocka_unit_test(test_states_gate_services),
+    cmocka_unit_test(test_rpdo_length_emcy),
     cmocka_unit_test(test_init_rejects),
 };
 

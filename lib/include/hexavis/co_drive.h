@@ -36,7 +36,10 @@
  * error register (0x1001: generic bit, plus the current/voltage/
  * temperature/communication bit of the code's class); the fault reset
  * sends 0x0000.  RPDO length errors send 0x8210 (too short) or 0x8220 (too
- * long), an RPDO timeout 0x8250, with the communication bit.
+ * long), an RPDO timeout 0x8250, with the generic and communication bits,
+ * which stay in 0x1001 until the error is gone (an RPDO of the right
+ * length, RPDOs arriving again); then, if 0x1001 is back to 0, EMCY 0x0000
+ * says so (CiA 301: an error that disappears is reported).
  *
  * NMT reset communication restores 0x1005, 0x1014, 0x1017 and the PDO
  * parameters; reset node restores everything (the axis restarts in Not
@@ -105,6 +108,7 @@ typedef struct hx_drive {
     size_t test_len;
     uint16_t sim_error;
     uint8_t emcy_reg_extra; /* register bits of the RPDO errors still active */
+    bool rpdo_length_error; /* the last RPDO had the wrong length */
 } hx_drive;
 
 /** The EDS defaults for a node-ID. */

@@ -68,7 +68,8 @@ extern "C" {
 enum hx_pdo_slave_event {
     HX_PDO_SLAVE_EV_RPDO_SHORT = 1u << 0,  /**< an RPDO shorter than its mapping was dropped */
     HX_PDO_SLAVE_EV_RPDO_LONG = 1u << 1,   /**< an RPDO longer than its mapping was applied */
-    HX_PDO_SLAVE_EV_RPDO_TIMEOUT = 1u << 2 /**< an RPDO event timer expired */
+    HX_PDO_SLAVE_EV_RPDO_TIMEOUT = 1u << 2, /**< an RPDO event timer expired */
+    HX_PDO_SLAVE_EV_RPDO_OK = 1u << 3       /**< an RPDO of its mapped length arrived */
 };
 
 /** One PDO: its dictionary variables (public, the entries point here) and
@@ -170,7 +171,8 @@ void hx_pdo_slave_sync(hx_pdo_slave *p, bool has_counter, uint8_t counter);
  * @brief Apply the RPDOs that are due and check the RPDO timeouts.  Call
  *        before the application reads its inputs.
  * @param operational the NMT state is operational (else stored frames are
- *        dropped and timeouts stop)
+ *        dropped, timeouts stop and no RPDO event is reported: PDOs do not
+ *        exist outside Operational)
  * @param events receives hx_pdo_slave_event bits
  * @retval HX_OK done
  * @retval HX_EINVAL a pointer is NULL or no dictionary (reset not called)
