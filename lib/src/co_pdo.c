@@ -143,11 +143,17 @@ void hx_pdo_rx_sync(hx_pdo_rx *rx, uint64_t sync_ns)
     if (rx == NULL || rx->cfg.deadline_us == 0)
         return;
     /* A frame stored in the closing window but not yet processed still
-     * counts for it: process() will settle it. */
-    if (rx->armed && !rx->met && !rx->miss_reported &&
-        !(rx->frame_pending && rx->frame_window == rx->window)) {
-        rx->carry_miss = true;
-        rx->carry_late_ns = sync_ns > rx->due_ns ? sync_ns - rx->due_ns : 0;
+     * counts for it: process() will settle it, against that window's
+     * deadline. */
+    rx->settles_closed = false;
+    if (rx->armed && !rx->met && !rx->miss_reported) {
+        if (rx->frame_pending && rx->frame_window == rx->window) {
+            rx->settles_closed = true;
+            rx->closed_due_ns = rx->due_ns;
+        } else {
+            rx->carry_miss = true;
+            rx->carry_late_ns = sync_ns > rx->due_ns ? sync_ns - rx->due_ns : 0;
+        }
     }
     rx->window++;
     rx->armed = true;
@@ -182,12 +188,18 @@ int hx_pdo_rx_process(hx_pdo_rx *rx, uint64_t now_ns, hx_pdo_rx_report *report)
             rc = HX_EPROTO;
         } else {
             report->events |= HX_PDO_RX_NEW_DATA;
+            uint64_t due_ns = rx->due_ns;
+            bool judged = false;
             if (rx->armed && rx->frame_window == rx->window && !rx->met) {
                 rx->met = true;
-                if (t > rx->due_ns) {
-                    report->events |= HX_PDO_RX_LATE;
-                    report->late_ns = t - rx->due_ns;
-                }
+                judged = true;
+            } else if (rx->settles_closed && rx->frame_window + 1u == rx->window) {
+                due_ns = rx->closed_due_ns;
+                judged = true;
+            }
+            if (judged && t > due_ns) {
+                report->events |= HX_PDO_RX_LATE;
+                report->late_ns = t - due_ns;
             }
         }
     }

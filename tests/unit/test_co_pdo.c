@@ -334,6 +334,20 @@ static void test_rx_sync_without_process(void **state)
     /* ...and the new window is still open. */
     assert_int_equal(hx_pdo_rx_process(&rx, 15 * MS + 500 * US + 1, &rep), HX_ETIMEOUT);
     assert_int_equal(rep.late_ns, 1);
+    /* A frame of a window, stored after that window's deadline and
+     * processed after the next SYNC, is late by its own window's measure:
+     * SYNC at 16 ms (due 17.5), frame at 17.9 ms, SYNC at 18 ms. */
+    hx_pdo_rx_sync(&rx, 16 * MS);
+    f = tpdo(0x181, 8, 17 * MS + 900 * US);
+    hx_pdo_rx_receive(&rx, &f);
+    hx_pdo_rx_sync(&rx, 18 * MS);
+    assert_int_equal(hx_pdo_rx_process(&rx, 18 * MS + 100 * US, &rep), HX_OK);
+    assert_int_equal(rep.events, HX_PDO_RX_NEW_DATA | HX_PDO_RX_LATE);
+    assert_int_equal(rep.late_ns, 400 * US);
+    assert_int_equal(rx.missed_count, 2);
+    /* ...and does not meet the window that is open now (due 19.5 ms). */
+    assert_int_equal(hx_pdo_rx_process(&rx, 19 * MS + 500 * US + 1, &rep), HX_ETIMEOUT);
+    assert_int_equal(rep.events, HX_PDO_RX_MISSED);
 }
 
 static void test_rx_monitoring_off(void **state)

@@ -129,6 +129,8 @@ typedef struct hx_pdo_rx {
     uint32_t window;       /**< SYNC windows opened since init */
     bool armed, met, miss_reported, carry_miss;
     uint64_t due_ns, carry_late_ns;
+    bool settles_closed;     /* the stored frame is the closed window's answer */
+    uint64_t closed_due_ns;  /* that window's deadline */
 } hx_pdo_rx;
 
 /** @brief Defaults: deadline 1500 µs; cob_id 0 and an empty map to be filled. */
