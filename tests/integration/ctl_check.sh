@@ -114,7 +114,7 @@ if start_sim; then
     grep -q '^trace: ' <<<"$res" || bad "trace_vs_log printed no summary: $res"
     grep -E 'FAULT|timing|exit' "$TMP/p2p.err"
     if [ $rc -eq 0 ]; then ok "p2p run: exit 0"; else bad "p2p run: exit $rc: $(tail -n1 "$TMP/p2p.err")"; fi
-    res=$(python3 - "$TMP/p2p.csv" "$TOL_DEG" <<'PY'
+    res=$(python3 - "$TMP/p2p.csv" "$TOL_DEG" 2>&1 <<'PY'
 import csv, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
 tol = float(sys.argv[2])
@@ -142,7 +142,8 @@ print(f"{'PASS' if ok else 'FAIL'} p2p seq column: {' -> '.join(states)}, move {
 PY
 )
     printf '%s\n' "$res"
-    passed=$((passed + $(grep -c '^PASS' <<<"$res"))); failed=$((failed + $(grep -c '^FAIL' <<<"$res")))
+    # six joints and the seq column: a script that died counts as a failure
+    tally "p2p accuracy" 7 "$res"
 else
     bad "p2p: simulator not ready: $(cat "$TMP/sim.err")"; stop_sim
 fi

@@ -111,16 +111,24 @@ check "hybrid-rigid: exit 0 (status $rc)" [ "$rc" -eq 0 ]
 read -r rig_mm rig_deg rig_meas <<<"$(final rigid)"
 n_meas=$(($(wc -l <"$TMP/rigid.vision.csv") - 1))
 check "hybrid-rigid: $n_meas measurements taken" [ "$n_meas" -ge 1 ]
-check "hybrid-rigid: true error ${rig_mm} mm <= $POS_TOL_MM" awk -v e="$rig_mm" -v t="$POS_TOL_MM" 'BEGIN { exit !(e <= t) }'
-check "hybrid-rigid: true angle error ${rig_deg} deg <= $ANG_TOL_DEG" awk -v e="$rig_deg" -v t="$ANG_TOL_DEG" 'BEGIN { exit !(e <= t) }'
-check "hybrid-rigid ${rig_mm} mm below half of pid-only ${pid_mm} mm" awk -v h="$rig_mm" -v p="$pid_mm" 'BEGIN { exit !(h < 0.5 * p) }'
-check "hybrid-rigid: every x_c within $MEAS_TOL_MM mm of the truth when taken (worst $rig_meas)" awk -v e="$rig_meas" -v t="$MEAS_TOL_MM" 'BEGIN { exit !(e <= t) }'
+holds "hybrid-rigid: true error ${rig_mm} mm <= $POS_TOL_MM" 'e <= t' e="$rig_mm" t="$POS_TOL_MM"
+holds "hybrid-rigid: true angle error ${rig_deg} deg <= $ANG_TOL_DEG" 'e <= t' e="$rig_deg" t="$ANG_TOL_DEG"
+holds "hybrid-rigid ${rig_mm} mm below half of pid-only ${pid_mm} mm" 'h < 0.5 * p' h="$rig_mm" p="$pid_mm"
+holds "hybrid-rigid: every x_c within $MEAS_TOL_MM mm of the truth when taken (worst $rig_meas)" 'e <= t' e="$rig_meas" t="$MEAS_TOL_MM"
 
 run bfo hybrid-bfo
 check "hybrid-bfo: exit 0 (status $rc)" [ "$rc" -eq 0 ]
 read -r bfo_mm bfo_deg bfo_meas <<<"$(final bfo)"
 echo "hybrid-bfo: true plate error ${bfo_mm} mm, ${bfo_deg} deg (pid only ${pid_mm} mm)"
-check "hybrid-bfo: worst x_c error ${bfo_meas} mm above the rigid fit's ${rig_meas} mm" awk -v b="$bfo_meas" -v r="$rig_meas" 'BEGIN { exit !(b > r) }'
+holds "hybrid-bfo: worst x_c error ${bfo_meas} mm above the rigid fit's ${rig_meas} mm" 'b > r' b="$bfo_meas" r="$rig_meas"
+# ... but within what the ±2 px search can do: at the plate's depth (the
+# cameras 700 mm up, the plate at z 250: Z = 450 mm, disparity 700 px x
+# 120 mm / 450 mm = 187 px) moving u_l and u_r 2 px apart shifts a marker's
+# depth by 450 x 4 / 187 = 9.6 mm, laterally 2 px x 450 / 700 = 1.3 mm; the
+# pose's tilt from such shifts moves the plate centre by a few mm more.
+# 20 mm is that with margin and 12 times the 1.6 mm measured: a BFO that
+# leaves its bounds or returns garbage fails it.
+holds "hybrid-bfo: worst x_c error ${bfo_meas} mm below 20 mm" 'b < 20' b="$bfo_meas"
 
 run nocam hybrid-rigid '[vision]\nleft = /hx-no-such-truth\nright = /hx-no-such-truth\n'
 check "no camera: exit 0 (status $rc)" [ "$rc" -eq 0 ]

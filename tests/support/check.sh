@@ -2,6 +2,13 @@
 #   pass NAME / fail NAME   count one, print "PASS NAME" / "FAIL NAME"
 #   check NAME COND...      COND is a command; its status decides
 #   below NAME VALUE BOUND  passes when VALUE is a finite number < BOUND
+#   holds NAME EXPR VAR=VALUE...
+#                           passes when every VALUE is a finite number and
+#                           the awk expression EXPR over the VARs is true
+#                           (an empty VALUE, e.g. from a script that died,
+#                           fails instead of comparing as 0)
+#   tally NAME N OUTPUT     counts OUTPUT's PASS/FAIL lines; fails NAME
+#                           unless there are exactly N of them
 #   summary LABEL           the last line "LABEL: N passed, M failed", which
 #                           tests/integration/run and make check read; status
 #                           1 on any failure
@@ -12,12 +19,31 @@ passed=0 failed=0
 pass() { passed=$((passed + 1)); echo "PASS $*"; }
 fail() { failed=$((failed + 1)); echo "FAIL $*"; }
 check() { local name=$1; shift; if "$@"; then pass "$name"; else fail "$name"; fi; }
+is_number() { [[ $1 =~ ^[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?$ ]]; }
 below() {
-    if [[ $2 =~ ^[0-9.eE+-]+$ ]] && awk -v x="$2" -v b="$3" 'BEGIN { exit !(x < b) }'; then
+    if is_number "$2" && awk -v x="$2" -v b="$3" 'BEGIN { exit !(x < b) }'; then
         pass "$1: $2 < $3"
     else
         fail "$1: $2, bound $3"
     fi
+}
+holds() {
+    local name=$1 expr=$2 a args=()
+    shift 2
+    for a in "$@"; do
+        if ! is_number "${a#*=}"; then
+            fail "$name: ${a%%=*} is '${a#*=}', not a number"
+            return
+        fi
+        args+=(-v "$a")
+    done
+    if awk "${args[@]}" "BEGIN { exit !($expr) }"; then pass "$name"; else fail "$name"; fi
+}
+tally() {
+    local p f
+    p=$(grep -c '^PASS' <<<"$3"); f=$(grep -c '^FAIL' <<<"$3")
+    passed=$((passed + p)); failed=$((failed + f))
+    [ $((p + f)) -eq "$2" ] || fail "$1: $((p + f)) verdicts, $2 expected: $(tail -n 3 <<<"$3")"
 }
 summary() { echo "$1: $passed passed, $failed failed"; [ "$failed" -eq 0 ]; }
 need() {
