@@ -174,23 +174,54 @@ int hx_ini_parse_int(const char *s, int32_t *out)
     return HX_OK;
 }
 
+/* 2^128 - 2^103, halfway between FLT_MAX and 2^128, read as d.ddd x 10^38:
+ * a decimal at or above it rounds to infinity (the tie goes to the even
+ * 2^128), anything below it to a finite float. */
+static const char overflow_digits[] = "340282356779733661637539395458142568448";
+#define OVERFLOW_EXP10 38
+
+/* Whether the significant digits from first (the '.' skipped), read as
+ * d.ddd, are at least overflow_digits.  Compared digit by digit because the
+ * float arithmetic is a few ulp off, and the boundary must be exact for
+ * strtof's finite results to be accepted and its infinite ones not. */
+static bool reaches_overflow(const char *first)
+{
+    for (const char *b = overflow_digits; *b != '\0'; b++) {
+        if (*first == '.')
+            first++;
+        char d = (*first >= '0' && *first <= '9') ? *first++ : '0';
+        if (d != *b)
+            return d > *b;
+    }
+    return true;
+}
+
 int hx_ini_parse_float(const char *s, float *out)
 {
     /* Powers of ten that are exact in float (10^10 needs 34 bits, but its
      * odd part 5^10 fits in 24). */
     static const float exact_pow10[] = {1e0f, 1e1f, 1e2f, 1e3f, 1e4f, 1e5f,
                                         1e6f, 1e7f, 1e8f, 1e9f, 1e10f};
+    /* Past this the exponent alone decides: it would take 10^8 digits to
+     * bring such a value back into float range. */
+    const int32_t exp_cap = 100000000;
     if (s == NULL || out == NULL)
         return HX_EINVAL;
     bool negative = false;
     if (*s == '+' || *s == '-')
         negative = *s++ == '-';
+    /* strtof's spellings of NaN and infinity: a value, just not a finite one. */
+    if (equals_nocase(s, "nan") || equals_nocase(s, "inf") || equals_nocase(s, "infinity"))
+        return HX_ENONFINITE;
     uint64_t mantissa = 0;
     int digits = 0, exp10 = 0, significant = 0;
+    const char *first = NULL;
     bool seen_point = false;
     for (;; s++) {
         if (*s >= '0' && *s <= '9') {
             digits++;
+            if (first == NULL && *s != '0')
+                first = s;
             /* Beyond 19 significant digits the rest only shifts the scale. */
             if (significant < 19) {
                 if (mantissa != 0 || *s != '0')
@@ -211,33 +242,40 @@ int hx_ini_parse_float(const char *s, float *out)
         return HX_EINVAL;
     if (*s == 'e' || *s == 'E') {
         s++;
-        int32_t e;
-        if (*s == '\0' || strchr(s, 'x') != NULL || strchr(s, 'X') != NULL ||
-            hx_ini_parse_int(s, &e) != HX_OK)
+        bool exp_negative = false;
+        if (*s == '+' || *s == '-')
+            exp_negative = *s++ == '-';
+        if (!(*s >= '0' && *s <= '9'))
             return HX_EINVAL;
-        if (e > 1000 || e < -1000)
-            return HX_ENONFINITE;
-        exp10 += e;
-        s += strlen(s);
+        int32_t e = 0;
+        for (; *s >= '0' && *s <= '9'; s++)
+            if (e < exp_cap)
+                e = e * 10 + (*s - '0');
+        exp10 += exp_negative ? -(int)e : (int)e;
     }
     if (*s != '\0')
         return HX_EINVAL;
+    if (mantissa != 0) {
+        int lead = exp10 + significant - 1; /* the power of ten of the first digit */
+        if (lead > OVERFLOW_EXP10 || (lead == OVERFLOW_EXP10 && reaches_overflow(first)))
+            return HX_ENONFINITE;
+    }
     float v = (float)mantissa;
     /* Scale in steps of exact powers of ten; at most a few roundings. */
-    while (exp10 > 0) {
+    while (exp10 > 0 && v != 0.0f) {
         int k = exp10 > 10 ? 10 : exp10;
         v *= exact_pow10[k];
         exp10 -= k;
-        if (v > FLT_MAX)
-            return HX_ENONFINITE;
     }
     while (exp10 < 0 && v != 0.0f) {
         int k = -exp10 > 10 ? 10 : -exp10;
         v /= exact_pow10[k];
         exp10 += k;
     }
-    if (!(v <= FLT_MAX))
-        return HX_ENONFINITE;
+    /* The value is below the overflow boundary, so an infinity here is the
+     * roundings' few ulp on the way; FLT_MAX is then within them. */
+    if (v > FLT_MAX)
+        v = FLT_MAX;
     *out = negative ? -v : v;
     return HX_OK;
 }

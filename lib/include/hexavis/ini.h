@@ -11,8 +11,12 @@
  *     key = value        ; an inline comment needs white space before it
  *
  * Keys and values are trimmed; a value may be empty; keys before the first
- * section have the section "".  Numbers are parsed without the C locale
- * (a decimal point is always '.').
+ * section have the section "".  A section may come back in several
+ * [section] blocks, and a key given again in its section reaches the
+ * handler again, in file order: the programs take the last, so that a file
+ * can be shipped settings followed by overrides (tools/demo and the tests
+ * write theirs so).  Keys and section names are case-sensitive.  Numbers
+ * are parsed without the C locale (a decimal point is always '.').
  */
 #ifndef HEXAVIS_INI_H
 #define HEXAVIS_INI_H
@@ -60,9 +64,13 @@ int hx_ini_parse(const char *text, size_t len, char *scratch, size_t scratch_siz
  * @retval HX_OK          *out written: correctly rounded when the digits
  *                        form an integer below 2^24 and the decimal
  *                        exponent is within ±10 (every ordinary setting),
- *                        otherwise within 4 ulp
+ *                        otherwise within 4 ulp (FLT_MAX for a value above
+ *                        it that still rounds to it, such as
+ *                        "3.4028235e38"; 0 below the smallest float)
  * @retval HX_EINVAL      not a number, or trailing characters
- * @retval HX_ENONFINITE  out of float range, or "nan"/"inf"
+ * @retval HX_ENONFINITE  a value that rounds to infinity (at or above
+ *                        FLT_MAX plus half its ulp, as for strtof), or
+ *                        "nan", "inf" or "infinity" in any case and sign
  */
 int hx_ini_parse_float(const char *s, float *out);
 
