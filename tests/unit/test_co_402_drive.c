@@ -196,6 +196,79 @@ static void test_gating_and_limits(void **state)
     assert_int_equal(d.statusword, 0x0617);
 }
 
+static void enable(hx_402_drive *d, int8_t mode)
+{
+    d->mode = mode;
+    step(d, 0);
+    step(d, 6);
+    step(d, 7);
+    step(d, 0xF);
+    assert_int_equal(d->state, HX_402_OPERATION_ENABLED);
+}
+
+/* CSP below 0x607D:1 (default -22756): the command stops at the limit and
+ * bit 11 says so; at the limit itself nothing is clamped. */
+static void test_csp_lower_position_limit(void **state)
+{
+    (void)state;
+    hx_402_drive d = make();
+    int32_t p;
+    enable(&d, 8);
+    d.target_position = -30000;
+    d.position_actual = -22700;
+    step(&d, 0xF);
+    assert_true(hx_402_drive_position_cmd(&d, &p));
+    assert_int_equal(p, -22756);
+    /* |-22700 - -22756| = 56 <= 100: 0x27 | 0x10 | 0x200 | 0x1000 | 0x400 | 0x800 */
+    assert_int_equal(d.statusword, 0x1E37);
+    d.target_position = -22757;
+    step(&d, 0xF);
+    assert_true(hx_402_drive_position_cmd(&d, &p));
+    assert_int_equal(p, -22756);
+    assert_int_equal(d.statusword & 0x0800, 0x0800);
+    d.target_position = -22756;
+    step(&d, 0xF);
+    assert_true(hx_402_drive_position_cmd(&d, &p));
+    assert_int_equal(p, -22756);
+    assert_int_equal(d.statusword, 0x1637);
+    /* the limit is the dictionary's 0x607D:1, not the configured default */
+    hx_od_entry e[HX_402_DRIVE_OD_ENTRIES];
+    hx_od od;
+    assert_int_equal(hx_402_drive_od_entries(&d, e, HX_402_DRIVE_OD_ENTRIES), 14u);
+    assert_int_equal(hx_od_init(&od, e, 14), HX_OK);
+    assert_int_equal(hx_od_write_int(&od, 0x607D, 1, -1000), 0u);
+    d.target_position = -1001;
+    d.position_actual = -1000;
+    step(&d, 0xF);
+    assert_true(hx_402_drive_position_cmd(&d, &p));
+    assert_int_equal(p, -1000);
+    assert_int_equal(d.statusword, 0x1E37);
+}
+
+/* Bit 10 as co_402_drive.h defines it, |actual - command| <= window: the
+ * edge of the window still counts as reached, one past it does not. */
+static void test_target_reached_window_edges(void **state)
+{
+    (void)state;
+    hx_402_drive d = make();
+    enable(&d, 8);
+    d.target_position = 1000;
+    d.position_actual = 1100; /* position window 100 */
+    step(&d, 0xF);
+    assert_int_equal(d.statusword & 0x0400, 0x0400);
+    d.position_actual = 899;
+    step(&d, 0xF);
+    assert_int_equal(d.statusword & 0x0400, 0);
+    d.mode = 10;
+    d.target_torque = 500;
+    d.torque_actual = 520; /* torque window 20 per mille */
+    step(&d, 0xF);
+    assert_int_equal(d.statusword & 0x0400, 0x0400);
+    d.torque_actual = 479;
+    step(&d, 0xF);
+    assert_int_equal(d.statusword & 0x0400, 0);
+}
+
 static void test_od_entries(void **state)
 {
     (void)state;
@@ -225,6 +298,8 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_fault_and_reset),
     cmocka_unit_test(test_fault_reaction_time),
     cmocka_unit_test(test_gating_and_limits),
+    cmocka_unit_test(test_csp_lower_position_limit),
+    cmocka_unit_test(test_target_reached_window_edges),
     cmocka_unit_test(test_od_entries),
 };
 

@@ -308,6 +308,34 @@ static void test_boot_wrong_vendor(void **state)
     assert_int_equal(res.value, 0x9Au);
 }
 
+static void test_boot_wrong_product(void **state)
+{
+    (void)state;
+    rig r;
+    hx_boot_config c = small_config();
+    c.product_code = 0x12345679u; /* the drive reports 0x12345678 */
+    rig_init(&r, &c);
+    size_t played;
+    assert_int_equal(play(&r, happy, 4, &played), HX_EPROTO);
+    assert_int_equal(played, 4); /* stops after 0x1018:02: no revision read */
+    hx_boot_result res = hx_boot_result_get(&r.boot);
+    assert_int_equal(res.status, HX_EPROTO);
+    assert_int_equal(res.node_id, 3);
+    assert_int_equal(res.step, HX_BOOT_PRODUCT_CODE);
+    assert_int_equal(res.cause, HX_BOOT_CAUSE_WRONG_IDENTITY);
+    assert_int_equal(res.index, 0x1018);
+    assert_int_equal(res.sub, 2);
+    assert_int_equal(res.value, 0x12345678u);
+    assert_string_equal(hx_boot_cause_str(&res), "identity differs from the expected one");
+    assert_int_equal(hx_boot_identity_get(&r.boot).product_code, 0x12345678u);
+
+    /* the same code expected: the boot goes through */
+    c.product_code = 0x12345678u;
+    rig_init(&r, &c);
+    assert_int_equal(play(&r, happy, N_HAPPY, &played), HX_OK);
+    assert_int_equal(played, N_HAPPY);
+}
+
 static void test_boot_mode_confirm_retries(void **state)
 {
     (void)state;
@@ -467,6 +495,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_boot_sdo_timeout),
     cmocka_unit_test(test_boot_optional_identity),
     cmocka_unit_test(test_boot_wrong_vendor),
+    cmocka_unit_test(test_boot_wrong_product),
     cmocka_unit_test(test_boot_mode_confirm_retries),
     cmocka_unit_test(test_boot_mode_never_confirmed),
     cmocka_unit_test(test_default_layout),

@@ -79,6 +79,37 @@ static void test_typed_access(void **state)
     assert_int_equal(v, 0x80000001);
 }
 
+/* A VISIBLE_STRING without a used-length pointer ends at its first NUL, so
+ * a shorter write must end it there; a write of the full capacity has no
+ * room for a NUL and must not put one past the end. */
+static void test_string_nul_termination(void **state)
+{
+    (void)state;
+    char s[12];
+    hx_od_entry e[1];
+    hx_od od;
+    uint8_t b[8];
+    size_t n;
+    memset(s, 'Z', sizeof s);
+    e[0] = hx_od_var(0x1008, 0, HX_OD_VISIBLE_STRING, HX_OD_RW, s, 8);
+    assert_int_equal(hx_od_init(&od, e, 1), HX_OK);
+    assert_int_equal(hx_od_write(&od, 0x1008, 0, (const uint8_t *)"abcdefg", 7), 0u);
+    assert_int_equal(hx_od_entry_len(&e[0]), 7u);
+    assert_int_equal(hx_od_write(&od, 0x1008, 0, (const uint8_t *)"abc", 3), 0u);
+    assert_int_equal(hx_od_entry_len(&e[0]), 3u);
+    assert_string_equal(s, "abc");
+    assert_int_equal(hx_od_read(&od, 0x1008, 0, b, sizeof b, &n), 0u);
+    assert_int_equal(n, 3u);
+    assert_memory_equal(b, "abc", 3);
+    assert_int_equal(hx_od_write(&od, 0x1008, 0, (const uint8_t *)"12345678", 8), 0u);
+    assert_int_equal(hx_od_entry_len(&e[0]), 8u);
+    assert_memory_equal(s, "12345678ZZZZ", 12);
+    /* an empty write empties it */
+    assert_int_equal(hx_od_write(&od, 0x1008, 0, (const uint8_t *)"", 0), 0u);
+    assert_int_equal(hx_od_entry_len(&e[0]), 0u);
+    assert_int_equal(s[0], '\0');
+}
+
 static void test_init_rejects(void **state)
 {
     (void)state;
@@ -121,6 +152,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_find),
     cmocka_unit_test(test_var),
     cmocka_unit_test(test_typed_access),
+    cmocka_unit_test(test_string_nul_termination),
     cmocka_unit_test(test_init_rejects),
 };
 

@@ -78,6 +78,62 @@ static void test_map_check(void **state)
     assert_int_equal(hx_pdo_map_check(NULL), HX_EINVAL);
 }
 
+/* A CAN frame carries 8 bytes, so a mapping holds at most 64 bits (a CiA
+ * 301 drive refuses more with 0x06040042).  With 8, 16 and 32-bit entries
+ * only, 72 is the smallest total above 64. */
+static void test_map_limit_64_bits(void **state)
+{
+    (void)state;
+    hx_pdo_map m;
+    memset(&m, 0, sizeof m);
+    m.count = 4;
+    m.entry[0] = (hx_pdo_entry){0x2000, 1, 32, false};
+    m.entry[1] = (hx_pdo_entry){0x2000, 2, 16, false};
+    m.entry[2] = (hx_pdo_entry){0x2000, 3, 8, false};
+    m.entry[3] = (hx_pdo_entry){0x2000, 4, 8, false};
+    assert_int_equal(hx_pdo_map_check(&m), HX_OK); /* 64 */
+    m.count = 5;
+    m.entry[4] = (hx_pdo_entry){0x2000, 5, 8, false};
+    assert_int_equal(hx_pdo_map_check(&m), HX_EINVAL); /* 72 */
+    m.count = 3;
+    m.entry[0].bits = 32;
+    m.entry[1].bits = 32;
+    m.entry[2].bits = 8;
+    assert_int_equal(hx_pdo_map_check(&m), HX_EINVAL); /* 72 */
+
+    /* everything built on the check refuses it, and pack writes nothing
+     * (a 9th byte would land past data[8]) */
+    uint8_t d[12];
+    memset(d, 0xEE, sizeof d);
+    int64_t v[3] = {1, 2, 3};
+    assert_int_equal(hx_pdo_pack(&m, v, d, NULL), HX_EINVAL);
+    for (size_t i = 0; i < sizeof d; i++)
+        assert_int_equal(d[i], 0xEE);
+    assert_int_equal(hx_pdo_unpack(&m, d, 8, v), HX_EINVAL);
+    hx_can_frame f;
+    assert_int_equal(hx_pdo_frame_pack(0x201, &m, v, &f), HX_EINVAL);
+    hx_pdo_rx rx;
+    hx_pdo_rx_config c = hx_pdo_rx_default_config();
+    c.cob_id = 0x181;
+    c.map = m;
+    assert_int_equal(hx_pdo_rx_init(&rx, &c), HX_EINVAL);
+    hx_pdo_param p;
+    memset(&p, 0, sizeof p);
+    p.dir = HX_PDO_RPDO;
+    p.num = 1;
+    p.cob_id = 0x201;
+    p.transmission_type = HX_PDO_TRANS_SYNC_EVERY;
+    p.enabled = true;
+    p.map = m;
+    hx_pdo_step steps[HX_PDO_MAX_STEPS];
+    size_t n = 0;
+    assert_int_equal(hx_pdo_config_steps(&p, steps, HX_PDO_MAX_STEPS, &n), HX_EINVAL);
+    p.map.entry[2].bits = 0;
+    p.map.count = 2; /* 64: accepted, 2 entries -> 7 steps */
+    assert_int_equal(hx_pdo_config_steps(&p, steps, HX_PDO_MAX_STEPS, &n), HX_OK);
+    assert_int_equal(n, 7u);
+}
+
 static void test_pack_vectors(void **state)
 {
     (void)state;
@@ -563,6 +619,7 @@ static void test_configurator_timeout(void **state)
 static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_entry_words),
     cmocka_unit_test(test_map_check),
+    cmocka_unit_test(test_map_limit_64_bits),
     cmocka_unit_test(test_pack_vectors),
     cmocka_unit_test(test_pack_range),
     cmocka_unit_test(test_unpack_vectors),

@@ -517,6 +517,163 @@ static void test_upload_size_mismatch(void **state)
     assert_frame(&x.tx, C2S, BYTES8(0x80, 0x08, 0x10, 0x00, 0x12, 0x00, 0x07, 0x06));
 }
 
+/* ---- buffer limits, exactly at and one byte past -------------------------- */
+
+#define FILL 0xEEu
+
+static void assert_untouched(const uint8_t *b, size_t from, size_t to)
+{
+    for (size_t i = from; i < to; i++)
+        assert_int_equal(b[i], FILL);
+}
+
+/* Expedited replies carry 4 - n bytes (n in bits 3..2 of 0x43/0x47/0x4B/0x4F),
+ * or 4 when the size is not indicated (0x42). */
+static void test_upload_expedited_buffer_limit(void **state)
+{
+    (void)state;
+    fix x;
+    fix_init(&x, 100);
+    uint8_t buf[8];
+    memset(buf, FILL, sizeof buf);
+    assert_int_equal(hx_sdo_client_upload(&x.c, 0x1000, 0x00, buf, 4), HX_OK);
+    EXPECT_TX(&x, 0x40, 0x00, 0x10, 0x00, 0, 0, 0, 0);
+    REPLY(&x, 0x43, 0x00, 0x10, 0x00, 1, 2, 3, 4);
+    assert_int_equal(step(&x), HX_OK);
+    assert_memory_equal(buf, BYTES8(1, 2, 3, 4), 4);
+    assert_untouched(buf, 4, sizeof buf);
+
+    memset(buf, FILL, sizeof buf);
+    assert_int_equal(hx_sdo_client_upload(&x.c, 0x1000, 0x00, buf, 3), HX_OK);
+    EXPECT_TX(&x, 0x40, 0x00, 0x10, 0x00, 0, 0, 0, 0);
+    REPLY(&x, 0x43, 0x00, 0x10, 0x00, 1, 2, 3, 4);
+    int rc = step(&x);
+    assert_untouched(buf, 3, sizeof buf); /* nothing past the 3 bytes given */
+    assert_int_equal(rc, HX_ENOSPC);
+    assert_untouched(buf, 0, 3);
+    assert_false(x.ready);
+    assert_int_equal(result(&x).indicated_size, 4);
+
+    assert_int_equal(hx_sdo_client_upload(&x.c, 0x6041, 0x00, buf, 2), HX_OK);
+    EXPECT_TX(&x, 0x40, 0x41, 0x60, 0x00, 0, 0, 0, 0);
+    REPLY(&x, 0x4B, 0x41, 0x60, 0x00, 0x37, 0x02, 0, 0);
+    assert_int_equal(step(&x), HX_OK);
+    assert_memory_equal(buf, BYTES8(0x37, 0x02), 2);
+    assert_untouched(buf, 2, sizeof buf);
+
+    memset(buf, FILL, sizeof buf);
+    assert_int_equal(hx_sdo_client_upload(&x.c, 0x6041, 0x00, buf, 1), HX_OK);
+    EXPECT_TX(&x, 0x40, 0x41, 0x60, 0x00, 0, 0, 0, 0);
+    REPLY(&x, 0x4B, 0x41, 0x60, 0x00, 0x37, 0x02, 0, 0);
+    assert_int_equal(step(&x), HX_ENOSPC);
+    assert_untouched(buf, 0, sizeof buf);
+
+    /* size not indicated: four bytes, so three are too few */
+    assert_int_equal(hx_sdo_client_upload(&x.c, 0x1001, 0x00, buf, 3), HX_OK);
+    EXPECT_TX(&x, 0x40, 0x01, 0x10, 0x00, 0, 0, 0, 0);
+    REPLY(&x, 0x42, 0x01, 0x10, 0x00, 0x81, 0, 0, 0);
+    assert_int_equal(step(&x), HX_ENOSPC);
+    assert_untouched(buf, 0, sizeof buf);
+}
+
+/* An 8-byte buffer: the server indicates 8 (fits) or 9 (refused at the
+ * initiate response, abort 0x05040005). */
+static void test_upload_indicated_size_buffer_limit(void **state)
+{
+    (void)state;
+    fix x;
+    fix_init(&x, 100);
+    uint8_t buf[12];
+    memset(buf, FILL, sizeof buf);
+    assert_int_equal(hx_sdo_client_upload(&x.c, 0x1008, 0x00, buf, 8), HX_OK);
+    EXPECT_TX(&x, 0x40, 0x08, 0x10, 0x00, 0, 0, 0, 0);
+    REPLY(&x, 0x41, 0x08, 0x10, 0x00, 9, 0, 0, 0);
+    assert_int_equal(step(&x), HX_ENOSPC);
+    assert_true(x.ready);
+    assert_frame(&x.tx, C2S, BYTES8(0x80, 0x08, 0x10, 0x00, 0x05, 0x00, 0x04, 0x05));
+    assert_int_equal(result(&x).indicated_size, 9);
+
+    /* 8: a full segment, then 1 byte (t = 1, n = 6, c: 0x1D) */
+    assert_int_equal(hx_sdo_client_upload(&x.c, 0x1008, 0x00, buf, 8), HX_OK);
+    EXPECT_TX(&x, 0x40, 0x08, 0x10, 0x00, 0, 0, 0, 0);
+    REPLY(&x, 0x41, 0x08, 0x10, 0x00, 8, 0, 0, 0);
+    EXPECT_TX(&x, 0x60, 0, 0, 0, 0, 0, 0, 0);
+    REPLY(&x, 0x00, 1, 2, 3, 4, 5, 6, 7);
+    EXPECT_TX(&x, 0x70, 0, 0, 0, 0, 0, 0, 0);
+    REPLY(&x, 0x1D, 8, 0, 0, 0, 0, 0, 0);
+    assert_int_equal(step(&x), HX_OK);
+    assert_int_equal(result(&x).size, 8);
+    assert_memory_equal(buf, BYTES8(1, 2, 3, 4, 5, 6, 7, 8), 8);
+    assert_untouched(buf, 8, sizeof buf);
+}
+
+/* No size indicated: only the segment that crosses the buffer's end can
+ * be refused, and nothing may land past that end. */
+static void test_upload_unindicated_buffer_limit(void **state)
+{
+    (void)state;
+    fix x;
+    fix_init(&x, 100);
+    uint8_t buf[12];
+    memset(buf, FILL, sizeof buf);
+    /* 7 + 2 (t = 1, n = 5, c: 0x1B) into 8 */
+    assert_int_equal(hx_sdo_client_upload(&x.c, 0x1008, 0x00, buf, 8), HX_OK);
+    EXPECT_TX(&x, 0x40, 0x08, 0x10, 0x00, 0, 0, 0, 0);
+    REPLY(&x, 0x40, 0x08, 0x10, 0x00, 0, 0, 0, 0);
+    EXPECT_TX(&x, 0x60, 0, 0, 0, 0, 0, 0, 0);
+    REPLY(&x, 0x00, 1, 2, 3, 4, 5, 6, 7);
+    EXPECT_TX(&x, 0x70, 0, 0, 0, 0, 0, 0, 0);
+    REPLY(&x, 0x1B, 8, 9, 0, 0, 0, 0, 0);
+    int rc = step(&x);
+    assert_untouched(buf, 8, sizeof buf);
+    assert_int_equal(rc, HX_ENOSPC);
+    assert_frame(&x.tx, C2S, BYTES8(0x80, 0x08, 0x10, 0x00, 0x05, 0x00, 0x04, 0x05));
+
+    /* 7 + 1 fills it exactly */
+    memset(buf, FILL, sizeof buf);
+    assert_int_equal(hx_sdo_client_upload(&x.c, 0x1008, 0x00, buf, 8), HX_OK);
+    EXPECT_TX(&x, 0x40, 0x08, 0x10, 0x00, 0, 0, 0, 0);
+    REPLY(&x, 0x40, 0x08, 0x10, 0x00, 0, 0, 0, 0);
+    EXPECT_TX(&x, 0x60, 0, 0, 0, 0, 0, 0, 0);
+    REPLY(&x, 0x00, 1, 2, 3, 4, 5, 6, 7);
+    EXPECT_TX(&x, 0x70, 0, 0, 0, 0, 0, 0, 0);
+    REPLY(&x, 0x1D, 8, 0, 0, 0, 0, 0, 0);
+    assert_int_equal(step(&x), HX_OK);
+    assert_int_equal(result(&x).size, 8);
+    assert_memory_equal(buf, BYTES8(1, 2, 3, 4, 5, 6, 7, 8), 8);
+    assert_untouched(buf, 8, sizeof buf);
+}
+
+/* Indicated 8, room for 32: a last segment bringing the 9th byte is "too
+ * long" (0x06070012), not "too short"; one bringing the 8th completes. */
+static void test_upload_segment_one_past_indicated(void **state)
+{
+    (void)state;
+    fix x;
+    fix_init(&x, 100);
+    uint8_t buf[32];
+    assert_int_equal(hx_sdo_client_upload(&x.c, 0x1008, 0x00, buf, sizeof buf), HX_OK);
+    EXPECT_TX(&x, 0x40, 0x08, 0x10, 0x00, 0, 0, 0, 0);
+    REPLY(&x, 0x41, 0x08, 0x10, 0x00, 8, 0, 0, 0);
+    EXPECT_TX(&x, 0x60, 0, 0, 0, 0, 0, 0, 0);
+    REPLY(&x, 0x00, 1, 2, 3, 4, 5, 6, 7);
+    EXPECT_TX(&x, 0x70, 0, 0, 0, 0, 0, 0, 0);
+    REPLY(&x, 0x1B, 8, 9, 0, 0, 0, 0, 0); /* t = 1, n = 5, c */
+    assert_int_equal(step(&x), HX_EPROTO);
+    assert_frame(&x.tx, C2S, BYTES8(0x80, 0x08, 0x10, 0x00, 0x12, 0x00, 0x07, 0x06));
+    assert_int_equal(result(&x).abort_code, 0x06070012u);
+
+    assert_int_equal(hx_sdo_client_upload(&x.c, 0x1008, 0x00, buf, sizeof buf), HX_OK);
+    EXPECT_TX(&x, 0x40, 0x08, 0x10, 0x00, 0, 0, 0, 0);
+    REPLY(&x, 0x41, 0x08, 0x10, 0x00, 8, 0, 0, 0);
+    EXPECT_TX(&x, 0x60, 0, 0, 0, 0, 0, 0, 0);
+    REPLY(&x, 0x00, 1, 2, 3, 4, 5, 6, 7);
+    EXPECT_TX(&x, 0x70, 0, 0, 0, 0, 0, 0, 0);
+    REPLY(&x, 0x1D, 8, 0, 0, 0, 0, 0, 0);
+    assert_int_equal(step(&x), HX_OK);
+    assert_int_equal(result(&x).size, 8);
+}
+
 /* ---- segmented download ------------------------------------------------- */
 
 /* 10 bytes: init 0x21 with size 10, then 7 bytes (0x00) and 3 bytes
@@ -941,6 +1098,10 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_upload_expedited_too_big),
     cmocka_unit_test(test_upload_unindicated_overflow),
     cmocka_unit_test(test_upload_size_mismatch),
+    cmocka_unit_test(test_upload_expedited_buffer_limit),
+    cmocka_unit_test(test_upload_indicated_size_buffer_limit),
+    cmocka_unit_test(test_upload_unindicated_buffer_limit),
+    cmocka_unit_test(test_upload_segment_one_past_indicated),
     cmocka_unit_test(test_download_segmented),
     cmocka_unit_test(test_download_segmented_exact_multiple),
     cmocka_unit_test(test_download_toggle_error),

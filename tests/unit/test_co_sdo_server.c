@@ -202,7 +202,8 @@ static void test_server_aborts(void **state)
     assert_int_equal(run(&r), HX_EPROTO);
     assert_int_equal(abort_code(&r), 0x06070012u);
     assert_int_equal(r.dom_len, 0u);
-    /* a read-only object refuses a segmented write at once too */
+    /* a const object refuses a segmented write too (test_segmented_refusals_at_initiate
+     * shows it is at once) */
     assert_int_equal(hx_sdo_client_download(&r.c, 0x1008, 0, big, 10), HX_OK);
     assert_int_equal(run(&r), HX_EPROTO);
     assert_int_equal(abort_code(&r), 0x06010002u);
@@ -391,6 +392,178 @@ static void test_segment_timeout(void **state)
     assert_int_equal(hx_sdo_server_stats_get(&r.s).timeouts, 1u);
 }
 
+/* A transfer buffer smaller than the 40-byte domain, with guard bytes after
+ * it: only the buffer check can stop a download the domain would take. */
+#define SMALL 16u
+#define GUARD 0x5Au
+
+static void small_server(rig *r, uint8_t *win, size_t win_size)
+{
+    hx_sdo_server_config sc = hx_sdo_server_default_config(NODE);
+    sc.timeout_ms = 100;
+    memset(win, GUARD, win_size);
+    assert_int_equal(hx_sdo_server_init(&r->s, &sc, &r->od, win, SMALL), HX_OK);
+}
+
+static void assert_guard(const uint8_t *win, size_t win_size)
+{
+    for (size_t i = SMALL; i < win_size; i++)
+        assert_int_equal(win[i], GUARD);
+}
+
+static const uint8_t abort_no_memory[8] = {0x80, 0x00, 0x20, 0x00, 0x05, 0x00, 0x04, 0x05};
+
+static void test_sized_download_larger_than_buffer(void **state)
+{
+    (void)state;
+    rig r;
+    uint8_t win[SMALL + 8];
+    hx_can_frame f;
+    rig_init(&r);
+    small_server(&r, win, sizeof win);
+    /* 17 bytes fit the domain but not the 16-byte buffer: refused at the
+     * initiate, before any segment */
+    req(&r, B8(0x21, 0x00, 0x20, 0x00, SMALL + 1, 0, 0, 0));
+    f = resp(&r, true);
+    assert_memory_equal(f.data, abort_no_memory, 8);
+    assert_false(hx_sdo_server_busy(&r.s));
+    /* exactly the buffer: 7 + 7 + 2 (t = 0, n = 5, c: 0x0B) */
+    req(&r, B8(0x21, 0x00, 0x20, 0x00, SMALL, 0, 0, 0));
+    assert_memory_equal(resp(&r, true).data, B8(0x60, 0x00, 0x20, 0x00, 0, 0, 0, 0), 8);
+    req(&r, B8(0x00, 1, 2, 3, 4, 5, 6, 7));
+    assert_int_equal(resp(&r, true).data[0], 0x20);
+    req(&r, B8(0x10, 8, 9, 10, 11, 12, 13, 14));
+    assert_int_equal(resp(&r, true).data[0], 0x30);
+    req(&r, B8(0x0B, 15, 16, 0, 0, 0, 0, 0));
+    assert_int_equal(resp(&r, true).data[0], 0x20);
+    assert_int_equal(r.dom_len, 16u);
+    assert_memory_equal(r.dom, ((const uint8_t[]){1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14,
+                                                   15, 16}),
+                        16);
+    assert_guard(win, sizeof win);
+}
+
+static void test_unsized_download_larger_than_buffer(void **state)
+{
+    (void)state;
+    rig r;
+    uint8_t win[SMALL + 8];
+    hx_can_frame f;
+    rig_init(&r);
+    small_server(&r, win, sizeof win);
+    /* no size indicated (0x20): 7 + 7 + 3 = 17 bytes, the last segment
+     * (t = 0, n = 4, c: 0x09) one byte past the buffer */
+    req(&r, B8(0x20, 0x00, 0x20, 0x00, 0, 0, 0, 0));
+    assert_memory_equal(resp(&r, true).data, B8(0x60, 0x00, 0x20, 0x00, 0, 0, 0, 0), 8);
+    req(&r, B8(0x00, 1, 2, 3, 4, 5, 6, 7));
+    assert_int_equal(resp(&r, true).data[0], 0x20);
+    req(&r, B8(0x10, 8, 9, 10, 11, 12, 13, 14));
+    assert_int_equal(resp(&r, true).data[0], 0x30);
+    req(&r, B8(0x09, 15, 16, 17, 0, 0, 0, 0));
+    f = resp(&r, true);
+    assert_guard(win, sizeof win);
+    assert_memory_equal(f.data, abort_no_memory, 8);
+    assert_false(hx_sdo_server_busy(&r.s));
+    assert_int_equal(r.dom_len, 0u);
+    /* 16 unsized bytes fill it exactly */
+    req(&r, B8(0x20, 0x00, 0x20, 0x00, 0, 0, 0, 0));
+    resp(&r, true);
+    req(&r, B8(0x00, 1, 2, 3, 4, 5, 6, 7));
+    assert_int_equal(resp(&r, true).data[0], 0x20);
+    req(&r, B8(0x10, 8, 9, 10, 11, 12, 13, 14));
+    assert_int_equal(resp(&r, true).data[0], 0x30);
+    req(&r, B8(0x0B, 15, 16, 0, 0, 0, 0, 0));
+    assert_int_equal(resp(&r, true).data[0], 0x20);
+    assert_int_equal(r.dom_len, 16u);
+    assert_int_equal(r.dom[15], 16);
+    assert_guard(win, sizeof win);
+}
+
+/* What the initiate can already tell must be refused there, not after the
+ * data has moved. */
+static void test_segmented_refusals_at_initiate(void **state)
+{
+    (void)state;
+    rig r;
+    rig_init(&r);
+    /* const 0x1008 and read-only 0x3000:02: 0x06010002 */
+    req(&r, B8(0x21, 0x08, 0x10, 0x00, 10, 0, 0, 0));
+    assert_memory_equal(resp(&r, true).data, B8(0x80, 0x08, 0x10, 0x00, 0x02, 0x00, 0x01, 0x06),
+                        8);
+    assert_false(hx_sdo_server_busy(&r.s));
+    req(&r, B8(0x21, 0x00, 0x30, 0x02, 2, 0, 0, 0));
+    assert_memory_equal(resp(&r, true).data, B8(0x80, 0x00, 0x30, 0x02, 0x02, 0x00, 0x01, 0x06),
+                        8);
+    /* 41 bytes for the 40-byte domain: 0x06070012; 40 are taken */
+    req(&r, B8(0x21, 0x00, 0x20, 0x00, 41, 0, 0, 0));
+    assert_memory_equal(resp(&r, true).data, B8(0x80, 0x00, 0x20, 0x00, 0x12, 0x00, 0x07, 0x06),
+                        8);
+    req(&r, B8(0x21, 0x00, 0x20, 0x00, 40, 0, 0, 0));
+    assert_memory_equal(resp(&r, true).data, B8(0x60, 0x00, 0x20, 0x00, 0, 0, 0, 0), 8);
+    assert_true(hx_sdo_server_busy(&r.s));
+}
+
+/* Size indicated 10: the second full segment (7 + 7 = 14) already exceeds
+ * it, so the server aborts there rather than waiting for the last one. */
+static void test_download_segment_past_indicated_size(void **state)
+{
+    (void)state;
+    rig r;
+    rig_init(&r);
+    req(&r, B8(0x21, 0x00, 0x20, 0x00, 10, 0, 0, 0));
+    resp(&r, true);
+    req(&r, B8(0x00, 1, 2, 3, 4, 5, 6, 7));
+    assert_int_equal(resp(&r, true).data[0], 0x20);
+    req(&r, B8(0x10, 8, 9, 10, 11, 12, 13, 14)); /* t = 1, not last */
+    assert_memory_equal(resp(&r, true).data, B8(0x80, 0x00, 0x20, 0x00, 0x10, 0x00, 0x07, 0x06),
+                        8);
+    assert_false(hx_sdo_server_busy(&r.s));
+    assert_int_equal(r.dom_len, 0u);
+}
+
+/* Expedited, size not indicated (0x22): the server takes as many bytes as
+ * the object's type has and ignores the rest of the four. */
+static void test_expedited_download_size_not_indicated(void **state)
+{
+    (void)state;
+    rig r;
+    rig_init(&r);
+    req(&r, B8(0x22, 0x01, 0x30, 0x00, 0x05, 0xAA, 0xBB, 0xCC)); /* INTEGER8 */
+    assert_memory_equal(resp(&r, true).data, B8(0x60, 0x01, 0x30, 0x00, 0, 0, 0, 0), 8);
+    assert_int_equal(r.ranged, 5);
+    req(&r, B8(0x22, 0x03, 0x30, 0x00, 0x04, 0x01, 0xFF, 0xFF)); /* UNSIGNED16 */
+    assert_memory_equal(resp(&r, true).data, B8(0x60, 0x03, 0x30, 0x00, 0, 0, 0, 0), 8);
+    assert_int_equal(r.hooked, 0x0104);
+}
+
+/* An empty domain: an expedited reply cannot say 0 bytes (n covers 1..4),
+ * so it goes segmented with size 0 (0x41), then one segment with no data
+ * (t = 0, n = 7, c: 0x0F). */
+static void test_upload_empty_value(void **state)
+{
+    (void)state;
+    rig r;
+    uint8_t back[4] = {0xEE, 0xEE, 0xEE, 0xEE};
+    hx_sdo_client_result res;
+    rig_init(&r);
+    assert_int_equal(r.dom_len, 0u);
+    req(&r, B8(0x40, 0x00, 0x20, 0x00, 0, 0, 0, 0));
+    assert_memory_equal(resp(&r, true).data, B8(0x41, 0x00, 0x20, 0x00, 0, 0, 0, 0), 8);
+    assert_true(hx_sdo_server_busy(&r.s));
+    req(&r, B8(0x60, 0, 0, 0, 0, 0, 0, 0));
+    assert_int_equal(resp(&r, true).data[0], 0x0F);
+    assert_false(hx_sdo_server_busy(&r.s));
+    assert_int_equal(hx_sdo_server_stats_get(&r.s).transfers_ok, 1u);
+    /* and this project's client takes it as 0 bytes */
+    assert_int_equal(hx_sdo_client_upload(&r.c, 0x2000, 0, back, sizeof back), HX_OK);
+    assert_int_equal(run(&r), HX_OK);
+    hx_sdo_client_result_get(&r.c, &res);
+    assert_int_equal(res.size, 0u);
+    assert_true(res.size_indicated);
+    assert_int_equal(res.indicated_size, 0u);
+    assert_memory_equal(back, B8(0xEE, 0xEE, 0xEE, 0xEE), 4);
+}
+
 static void test_init_rejects(void **state)
 {
     (void)state;
@@ -417,6 +590,12 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_expedited_command_bytes),
     cmocka_unit_test(test_bad_commands),
     cmocka_unit_test(test_segment_timeout),
+    cmocka_unit_test(test_sized_download_larger_than_buffer),
+    cmocka_unit_test(test_unsized_download_larger_than_buffer),
+    cmocka_unit_test(test_segmented_refusals_at_initiate),
+    cmocka_unit_test(test_download_segment_past_indicated_size),
+    cmocka_unit_test(test_expedited_download_size_not_indicated),
+    cmocka_unit_test(test_upload_empty_value),
     cmocka_unit_test(test_init_rejects),
 };
 
