@@ -236,7 +236,7 @@ int hx_kin_check_geometry(const hx_kin_geometry *g);
  * @retval HX_OK          the field is set
  * @retval HX_EINVAL      g, key or value is NULL, the key is unknown, or the
  *                        value is not a number
- * @retval HX_ENONFINITE  the value is out of float range
+ * @retval HX_ENONFINITE  the value is out of float range, or nan/inf
  */
 int hx_kin_geometry_set(hx_kin_geometry *g, const char *key, const char *value);
 
