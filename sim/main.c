@@ -87,14 +87,17 @@ static void usage(FILE *out)
             "                          the monotonic clock; lockstep: steps_per_sync\n"
             "                          physics steps per SYNC received, time stands still\n"
             "                          between SYNCs\n"
-            "      --step-us US        physics step, microseconds (default 1000)\n"
-            "      --steps-per-sync N  lockstep: physics steps per SYNC (default 1)\n"
-            "      --seed N            seed of the dynamics' random parts (default 1)\n"
-            "      --rated-torque-nm T motor torque of 1000 per mille in 0x6071/0x6077\n"
-            "                          (default 0.32 N m)\n"
+            "      --step-us US        physics step, microseconds, 1..1000000 (default 1000)\n"
+            "      --steps-per-sync N  lockstep: physics steps per SYNC, 1..100000\n"
+            "                          (default 1)\n"
+            "      --seed N            seed of the dynamics' random parts,\n"
+            "                          0..18446744073709551615 (default 1)\n"
+            "      --rated-torque-nm T motor torque of 1000 per mille in 0x6071/0x6077,\n"
+            "                          > 0 (default 0.32 N m)\n"
             "      --truth NAME        shared-memory name of the ground truth\n"
             "                          (default " HX_TRUTH_DEFAULT_NAME ")\n"
-            "      --truth-every N     publish every N-th physics step (default 1)\n"
+            "      --truth-every N     publish every N-th physics step, 1..4294967295\n"
+            "                          (default 1)\n"
             "      --no-truth          do not publish the ground truth\n"
             "      --truth-csv FILE    also write the truth as CSV, one row per SYNC\n"
             "                          received (see below; default none)\n"
@@ -103,12 +106,20 @@ static void usage(FILE *out)
             "                          KIND emcy (CiA 402 fault, EMCY CODE, default\n"
             "                          0x2310), no-heartbeat, sdo-abort (every SDO request\n"
             "                          aborted with CODE, default 0x08000000), silent;\n"
-            "                          WHEN a simulated time in ms (default 0), usr1 or\n"
-            "                          usr2 (on that signal)\n"
-            "      --die-after-ms MS   SIGKILL itself at this simulated time\n"
+            "                          WHEN a simulated time in ms, 0..18446744073709\n"
+            "                          (default 0), usr1 or usr2 (on that signal);\n"
+            "                          NODE 1..127, CODE 0..0xFFFF for emcy\n"
+            "      --die-after-ms MS   SIGKILL itself at this simulated time,\n"
+            "                          0..18446744073709 (default 0: never)\n"
             "  -v, --verbose           log faults, overruns and counters on stderr\n"
             "  -h, --help              this text\n"
             "\n"
+            "Numbers.  Whole numbers are decimal, without a leading zero (010 and 08 are\n"
+            "errors), or 0x hexadecimal; each option has the range of its key in the\n"
+            "file, and a value outside it is an error, as is a torque not finite as a\n"
+            "float (1e99).  Errors name the option, or the file, line and key.\n"
+            "\n");
+    fprintf(out,
             "Time.  Realtime: the drives (heartbeat 0x1017, SDO timeouts) run on the\n"
             "monotonic clock since start; an overrun step is not made up, so simulated\n"
             "time can lag.  Lockstep: everything runs on simulated time; after each SYNC\n"
@@ -173,16 +184,6 @@ static int bad_usage(const char *fmt, const char *arg)
     return 2;
 }
 
-static bool parse_ull(const char *s, unsigned long long max, unsigned long long *out)
-{
-    char *end;
-    if (s[0] == '\0' || s[0] == '-')
-        return false;
-    errno = 0;
-    *out = strtoull(s, &end, 0);
-    return errno == 0 && *end == '\0' && *out <= max;
-}
-
 /* Options: the config file first (wherever -c stands), then the rest. */
 static int configure(hx_sim_config *c, int argc, char **argv)
 {
@@ -218,83 +219,38 @@ static int configure(hx_sim_config *c, int argc, char **argv)
         }
     }
     optind = 0;
-    unsigned long long u;
     while ((o = getopt_long(argc, argv, "c:i:vh", long_opts, NULL)) != -1) {
+        /* an option with a value: its setting, as the INI key defines it */
+        const char *setting = NULL;
         switch (o) {
         case 'c': break;
-        case 'i':
-            if (strlen(optarg) == 0 || strlen(optarg) >= sizeof c->iface)
-                return bad_usage("bad interface name '%s'", optarg);
-            snprintf(c->iface, sizeof c->iface, "%s", optarg);
-            break;
-        case OPT_NODES:
-            if (hx_sim_parse_nodes(optarg, c->node_ids) != 0)
-                return bad_usage("--nodes '%s' is not six distinct node-IDs 1..127", optarg);
-            break;
-        case OPT_MODE:
-            if (strcmp(optarg, "realtime") == 0)
-                c->mode = HX_SIM_REALTIME;
-            else if (strcmp(optarg, "lockstep") == 0)
-                c->mode = HX_SIM_LOCKSTEP;
-            else
-                return bad_usage("--mode '%s' is neither realtime nor lockstep", optarg);
-            break;
-        case OPT_STEP:
-            if (!parse_ull(optarg, 1000000u, &u))
-                return bad_usage("--step-us '%s' is not a number of microseconds", optarg);
-            c->step_us = (uint32_t)u;
-            break;
-        case OPT_SPS:
-            if (!parse_ull(optarg, 100000u, &u))
-                return bad_usage("--steps-per-sync '%s' is not a whole number", optarg);
-            c->steps_per_sync = (uint32_t)u;
-            break;
-        case OPT_SEED:
-            if (!parse_ull(optarg, UINT64_MAX, &u))
-                return bad_usage("--seed '%s' is not a whole number", optarg);
-            c->seed = u;
-            break;
-        case OPT_RATED: {
-            char *end;
-            double v = strtod(optarg, &end);
-            if (*end != '\0' || !(v > 0.0) || !isfinite(v))
-                return bad_usage("--rated-torque-nm '%s' is not a torque > 0", optarg);
-            c->rated_torque_nm = (float)v;
-            break;
-        }
+        case 'i': setting = "iface"; break;
+        case OPT_NODES: setting = "nodes"; break;
+        case OPT_MODE: setting = "mode"; break;
+        case OPT_STEP: setting = "step-us"; break;
+        case OPT_SPS: setting = "steps-per-sync"; break;
+        case OPT_SEED: setting = "seed"; break;
+        case OPT_RATED: setting = "rated-torque-nm"; break;
         case OPT_TRUTH:
-            if (optarg[0] != '/' || strlen(optarg) >= sizeof c->truth_name)
-                return bad_usage("--truth '%s' must be /NAME, at most 63 characters", optarg);
-            snprintf(c->truth_name, sizeof c->truth_name, "%s", optarg);
+            setting = "truth";
             c->truth = true;
             break;
-        case OPT_TRUTH_EVERY:
-            if (!parse_ull(optarg, UINT32_MAX, &u) || u == 0)
-                return bad_usage("--truth-every '%s' is not a whole number >= 1", optarg);
-            c->truth_every = (uint32_t)u;
-            break;
+        case OPT_TRUTH_EVERY: setting = "truth-every"; break;
         case OPT_NO_TRUTH: c->truth = false; break;
-        case OPT_TRUTH_CSV:
-            if (optarg[0] == '\0' || strlen(optarg) >= sizeof c->truth_csv)
-                return bad_usage("--truth-csv '%s' must be a file name of 1..255 characters",
-                                 optarg);
-            snprintf(c->truth_csv, sizeof c->truth_csv, "%s", optarg);
-            break;
+        case OPT_TRUTH_CSV: setting = "truth-csv"; break;
         case OPT_FAULT:
             if (c->n_faults >= HX_SIM_FAULTS_MAX)
                 return bad_usage("too many faults (at most 16), at '%s'", optarg);
             if (hx_sim_parse_fault(optarg, &c->faults[c->n_faults], err, sizeof err) != 0)
-                return bad_usage("%s", err);
+                return bad_usage("--fault %s", err);
             c->n_faults++;
             break;
-        case OPT_DIE:
-            if (!parse_ull(optarg, UINT64_MAX / 1000000u, &u))
-                return bad_usage("--die-after-ms '%s' is not a whole number", optarg);
-            c->die_after_ms = u;
-            break;
+        case OPT_DIE: setting = "die-after-ms"; break;
         case 'v': c->verbose = true; break;
         default: break;
         }
+        if (setting != NULL && hx_sim_config_option(c, setting, optarg, err, sizeof err) != 0)
+            return bad_usage("%s", err);
     }
     if (hx_sim_config_check(c, err, sizeof err) != 0) {
         fprintf(stderr, PROG ": %s\n", err);
@@ -633,7 +589,8 @@ int main(int argc, char **argv)
     c->dyn.seed = c->seed;
     rc = hx_dyn_create(&c->dyn, &s->dyn);
     if (rc != HX_OK) {
-        fprintf(stderr, PROG ": dynamics settings rejected: %s\n", hx_status_str(rc));
+        fprintf(stderr, PROG ": the dynamics (sim/dyn.h) cannot be built: %s\n",
+                hx_status_str(rc));
         return 2;
     }
     if (c->truth_csv[0] != '\0' && csv_open(s) != 0) {

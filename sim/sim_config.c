@@ -39,28 +39,134 @@ static void msg(char *err, size_t size, const char *fmt, ...)
     va_end(ap);
 }
 
-int hx_sim_parse_nodes(const char *s, int ids[HX_SIM_NODES])
+/* ---- numbers ---- */
+
+/*
+ * A whole number: decimal without a leading zero, or 0x hexadecimal,
+ * optionally signed, within min..max.  0, or one of these with why
+ * "NAME 'TEXT' reason"; a number too big for 64 bits is out of range too.
+ */
+enum { NOT_WHOLE = -1, LEADING_ZERO = -2, OUT_OF_RANGE = -3 };
+
+static int get_whole(const char *name, const char *v, uint64_t min, uint64_t max,
+                     uint64_t *out, char *why, size_t n)
+{
+    const char *p = v;
+    bool negative = false;
+    if (*p == '+' || *p == '-')
+        negative = *p++ == '-';
+    unsigned base = 10;
+    if (p[0] == '0' && (p[1] == 'x' || p[1] == 'X')) {
+        base = 16;
+        p += 2;
+    }
+    const char *digits = p;
+    bool over = false;
+    uint64_t u = 0;
+    for (; *p != '\0'; p++) {
+        unsigned d;
+        if (*p >= '0' && *p <= '9')
+            d = (unsigned)(*p - '0');
+        else if (base == 16 && *p >= 'a' && *p <= 'f')
+            d = (unsigned)(*p - 'a' + 10);
+        else if (base == 16 && *p >= 'A' && *p <= 'F')
+            d = (unsigned)(*p - 'A' + 10);
+        else
+            break;
+        if (u > (UINT64_MAX - d) / base)
+            over = true;
+        else
+            u = u * base + d;
+    }
+    if (p == digits || *p != '\0') {
+        msg(why, n, "%s '%s' is not a whole number (decimal, or hexadecimal as 0x...)", name,
+            v);
+        return NOT_WHOLE;
+    }
+    if (base == 10 && digits[0] == '0' && digits[1] != '\0') {
+        msg(why, n, "%s '%s' has a leading zero (whole numbers are decimal without one, or "
+            "hexadecimal as 0x...)", name, v);
+        return LEADING_ZERO;
+    }
+    if (over || (negative && u != 0) || u < min || u > max) {
+        msg(why, n, "%s '%s' is out of range %llu..%llu", name, v, (unsigned long long)min,
+            (unsigned long long)max);
+        return OUT_OF_RANGE;
+    }
+    *out = u;
+    return 0;
+}
+
+typedef enum { F_ANY, F_NONNEG, F_POS } float_rule;
+
+/* A number finite as float, obeying rule.  0, or -1 with why. */
+static int get_float(const char *name, const char *v, float_rule rule, float *out, char *why,
+                     size_t n)
+{
+    float f;
+    int rc = hx_ini_parse_float(v, &f);
+    if (rc == HX_ENONFINITE) {
+        msg(why, n, "%s '%s' is not finite as a float (magnitude at most 3.4e38)", name, v);
+        return -1;
+    }
+    if (rc != HX_OK) {
+        msg(why, n, "%s '%s' is not a finite number", name, v);
+        return -1;
+    }
+    if (rule == F_POS && !(f > 0.0f)) {
+        msg(why, n, "%s '%s' must be > 0", name, v);
+        return -1;
+    }
+    if (rule == F_NONNEG && f < 0.0f) {
+        msg(why, n, "%s '%s' must be >= 0", name, v);
+        return -1;
+    }
+    *out = f;
+    return 0;
+}
+
+/* ---- node-IDs and faults ---- */
+
+#define NODE_ID_MIN 1u
+#define NODE_ID_MAX 127u
+
+int hx_sim_parse_nodes(const char *s, int ids[HX_SIM_NODES], char *err, size_t err_size)
 {
     int tmp[HX_SIM_NODES];
     const char *p = s;
     for (int i = 0; i < HX_SIM_NODES; i++) {
-        char *end;
-        long v = strtol(p, &end, 0);
-        if (end == p || v < 1 || v > 127)
-            return -1;
-        for (int j = 0; j < i; j++)
-            if (tmp[j] == v)
-                return -1;
-        tmp[i] = (int)v;
-        while (*end == ' ' || *end == '\t')
-            end++;
-        if (i < HX_SIM_NODES - 1) {
-            if (*end != ',')
-                return -1;
-            p = end + 1;
-        } else if (*end != '\0') {
+        const char *comma = strchr(p, ',');
+        if ((comma == NULL) != (i == HX_SIM_NODES - 1)) {
+            msg(err, err_size, "not six node-IDs %u..%u separated by commas", NODE_ID_MIN,
+                NODE_ID_MAX);
             return -1;
         }
+        size_t len = comma != NULL ? (size_t)(comma - p) : strlen(p);
+        while (len > 0 && (*p == ' ' || *p == '\t')) {
+            p++;
+            len--;
+        }
+        while (len > 0 && (p[len - 1] == ' ' || p[len - 1] == '\t'))
+            len--;
+        char item[32];
+        if (len >= sizeof item) {
+            msg(err, err_size, "node-ID %d, %zu characters, is not a node-ID %u..%u", i + 1,
+                len, NODE_ID_MIN, NODE_ID_MAX);
+            return -1;
+        }
+        memcpy(item, p, len);
+        item[len] = '\0';
+        uint64_t v;
+        if (get_whole("node-ID", item, NODE_ID_MIN, NODE_ID_MAX, &v, err, err_size) != 0)
+            return -1;
+        for (int j = 0; j < i; j++)
+            if (tmp[j] == (int)v) {
+                msg(err, err_size, "node-ID %d appears twice", (int)v);
+                return -1;
+            }
+        tmp[i] = (int)v;
+        if (comma != NULL)
+            p = comma + 1;
     }
     memcpy(ids, tmp, sizeof tmp);
     return 0;
@@ -81,7 +187,11 @@ static int parse_kind(const char *s, hx_sim_fault_kind *k)
     return -1;
 }
 
-static int parse_trigger(const char *s, hx_sim_trigger *t, uint64_t *at_ms)
+#define KIND_NAMES "emcy, no-heartbeat, sdo-abort or silent"
+
+/* A fault's start: usr1, usr2 or a simulated time in ms.  0 or -1 (why). */
+static int parse_trigger(const char *s, hx_sim_trigger *t, uint64_t *at_ms, char *why,
+                         size_t n)
 {
     if (strcasecmp(s, "usr1") == 0 || strcasecmp(s, "sigusr1") == 0) {
         *t = HX_SIM_ON_USR1;
@@ -91,39 +201,35 @@ static int parse_trigger(const char *s, hx_sim_trigger *t, uint64_t *at_ms)
         *t = HX_SIM_ON_USR2;
         return 0;
     }
-    char *end;
-    unsigned long long v = strtoull(s, &end, 10);
-    if (end == s || *end != '\0' || s[0] == '-')
+    int rc = get_whole("at", s, 0, HX_SIM_MS_MAX, at_ms, why, n);
+    if (rc == NOT_WHOLE)
+        msg(why, n, "at '%s' is not a time in ms (0..%llu), usr1 or usr2", s,
+            (unsigned long long)HX_SIM_MS_MAX);
+    if (rc != 0)
         return -1;
     *t = HX_SIM_AT_TIME;
-    *at_ms = v;
     return 0;
 }
 
-static int parse_u32(const char *s, uint32_t *out)
-{
-    char *end;
-    if (s[0] == '-' || s[0] == '\0')
-        return -1;
-    unsigned long long v = strtoull(s, &end, 0);
-    if (*end != '\0' || v > 0xFFFFFFFFull)
-        return -1;
-    *out = (uint32_t)v;
-    return 0;
-}
+/* An EMCY error code is 16 bits; an SDO abort code 32. */
+#define EMCY_CODE_MAX 0xFFFFu
 
 int hx_sim_parse_fault(const char *spec, hx_sim_fault *f, char *err, size_t err_size)
 {
-    char buf[96];
+    char buf[96], why[200];
+    memset(f, 0, sizeof *f);
+    f->from.arg = spec;
     if (strlen(spec) >= sizeof buf) {
-        msg(err, err_size, "fault spec '%s' too long", spec);
+        msg(err, err_size, "'%.40s...' is too long", spec);
         return -1;
     }
     snprintf(buf, sizeof buf, "%s", spec);
-    memset(f, 0, sizeof *f);
     char *node = buf, *kind = strchr(buf, ':');
-    if (kind == NULL)
-        goto bad;
+    if (kind == NULL) {
+        msg(err, err_size,
+            "'%s' is not NODE:KIND[@MS|@usr1|@usr2][:CODE] (KIND " KIND_NAMES ")", spec);
+        return -1;
+    }
     *kind++ = '\0';
     char *code = strchr(kind, ':');
     if (code != NULL)
@@ -131,175 +237,179 @@ int hx_sim_parse_fault(const char *spec, hx_sim_fault *f, char *err, size_t err_
     char *when = strchr(kind, '@');
     if (when != NULL)
         *when++ = '\0';
-    char *end;
-    long id = strtol(node, &end, 0);
-    if (end == node || *end != '\0' || id < 1 || id > 127)
+    uint64_t v;
+    if (get_whole("node", node, NODE_ID_MIN, NODE_ID_MAX, &v, why, sizeof why) != 0)
         goto bad;
-    f->node_id = (int)id;
-    if (parse_kind(kind, &f->kind) != 0)
+    f->node_id = (int)v;
+    if (parse_kind(kind, &f->kind) != 0) {
+        msg(why, sizeof why, "kind '%s' is not " KIND_NAMES, kind);
         goto bad;
-    if (when != NULL && parse_trigger(when, &f->trigger, &f->at_ms) != 0)
+    }
+    if (when != NULL && parse_trigger(when, &f->trigger, &f->at_ms, why, sizeof why) != 0)
         goto bad;
-    if (code != NULL && parse_u32(code, &f->code) != 0)
-        goto bad;
+    if (code != NULL) {
+        uint64_t max = f->kind == HX_SIM_FAULT_EMCY ? EMCY_CODE_MAX : UINT32_MAX;
+        if (get_whole(f->kind == HX_SIM_FAULT_EMCY ? "EMCY code" : "code", code, 0, max, &v,
+                      why, sizeof why) != 0)
+            goto bad;
+        f->code = (uint32_t)v;
+    }
     return 0;
 bad:
-    msg(err, err_size,
-        "bad fault '%s' (want NODE:KIND[@MS|@usr1|@usr2][:CODE], KIND emcy, no-heartbeat, "
-        "sdo-abort or silent)",
-        spec);
+    msg(err, err_size, "'%s': %s", spec, why);
     return -1;
 }
 
-/* ---- the INI keys ---- */
+/* ---- the settings: INI keys and their command-line options ---- */
 
 typedef enum {
-    K_FLOAT, K_INT, K_U32, K_U64, K_BOOL, K_STR16, K_STR64, K_PATH, K_NODES, K_MODE
+    K_FLOAT, K_INT, K_U32, K_U64, K_BOOL, K_STR16, K_SHM_NAME, K_PATH, K_NODES, K_MODE
 } key_type;
 
 typedef struct key_def {
     const char *section, *key;
+    const char *option;   /* the command-line option without "--", or NULL */
     key_type type;
     size_t offset;
+    uint64_t min, max;    /* K_INT, K_U32, K_U64: the range */
+    float_rule rule;      /* K_FLOAT */
 } key_def;
 
 #define C(f) offsetof(hx_sim_config, f)
 #define D(f) (offsetof(hx_sim_config, dyn) + offsetof(hx_dyn_config, f))
+#define WHOLE(sec, key, opt, type, off, lo, hi) {sec, key, opt, type, off, lo, hi, F_ANY}
+#define REAL(sec, key, opt, off, rule) {sec, key, opt, K_FLOAT, off, 0, 0, rule}
+#define OTHER(sec, key, opt, type, off) {sec, key, opt, type, off, 0, 0, F_ANY}
+/* The domains are hx_dyn_create()'s (sim/dyn.h), checked here where the
+ * line is known. */
 static const key_def keys[] = {
-    {"bus", "iface", K_STR16, C(iface)},
-    {"bus", "nodes", K_NODES, C(node_ids)},
-    {"sim", "mode", K_MODE, C(mode)},
-    {"sim", "step_us", K_U32, C(step_us)},
-    {"sim", "steps_per_sync", K_U32, C(steps_per_sync)},
-    {"sim", "seed", K_U64, C(seed)},
-    {"sim", "die_after_ms", K_U64, C(die_after_ms)},
-    {"sim", "verbose", K_BOOL, C(verbose)},
-    {"drive", "rated_torque_nm", K_FLOAT, C(rated_torque_nm)},
-    {"drive", "csp_kp_nm_per_rad", K_FLOAT, C(csp_kp_nm_per_rad)},
-    {"drive", "csp_kd_nms", K_FLOAT, C(csp_kd_nms)},
-    {"truth", "enabled", K_BOOL, C(truth)},
-    {"truth", "name", K_STR64, C(truth_name)},
-    {"truth", "every", K_U32, C(truth_every)},
-    {"truth", "csv", K_PATH, C(truth_csv)},
-    {"dynamics", "max_substep_s", K_FLOAT, D(max_substep_s)},
-    {"dynamics", "velocity_iterations", K_INT, D(velocity_iterations)},
-    {"dynamics", "position_iterations", K_INT, D(position_iterations)},
-    {"dynamics", "gravity_mps2", K_FLOAT, D(gravity_mps2)},
-    {"dynamics", "plate_coupling", K_BOOL, D(plate_coupling)},
-    {"dynamics", "max_torque_nm", K_FLOAT, D(max_torque_nm)},
-    {"dynamics", "encoder_counts_per_rev", K_U32, D(encoder_counts_per_rev)},
-    {"dynamics", "gear_ratio", K_FLOAT, D(gear_ratio)},
-    {"dynamics", "rotor_inertia_kgm2", K_FLOAT, D(rotor_inertia_kgm2)},
-    {"dynamics", "arm_mass_kg", K_FLOAT, D(arm_mass_kg)},
-    {"dynamics", "rod_mass_kg", K_FLOAT, D(rod_mass_kg)},
-    {"dynamics", "plate_mass_kg", K_FLOAT, D(plate_mass_kg)},
-    {"dynamics", "plate_inertia_x_kgm2", K_FLOAT, D(plate_inertia_kgm2[0])},
-    {"dynamics", "plate_inertia_y_kgm2", K_FLOAT, D(plate_inertia_kgm2[1])},
-    {"dynamics", "plate_inertia_z_kgm2", K_FLOAT, D(plate_inertia_kgm2[2])},
-    {"dynamics", "motor_coulomb_nm", K_FLOAT, D(motor_coulomb_nm)},
-    {"dynamics", "motor_viscous_nms", K_FLOAT, D(motor_viscous_nms)},
-    {"dynamics", "arm_coulomb_nm", K_FLOAT, D(arm_coulomb_nm)},
-    {"dynamics", "arm_viscous_nms", K_FLOAT, D(arm_viscous_nms)},
-    {"dynamics", "backlash_rad", K_FLOAT, D(backlash_rad)},
-    {"dynamics", "gear_stiffness_nm_per_rad", K_FLOAT, D(gear_stiffness_nm_per_rad)},
-    {"dynamics", "gear_damping_nms", K_FLOAT, D(gear_damping_nms)},
-    {"disturbances", "mesh_error_rad", K_FLOAT, D(mesh_error_rad)},
-    {"disturbances", "mesh_periods_per_rev", K_FLOAT, D(mesh_periods_per_rev)},
-    {"disturbances", "vib_torque_nm", K_FLOAT, D(vib_torque_nm)},
-    {"disturbances", "vib_corr_s", K_FLOAT, D(vib_corr_s)},
+    OTHER("bus", "iface", "iface", K_STR16, C(iface)),
+    OTHER("bus", "nodes", "nodes", K_NODES, C(node_ids)),
+    OTHER("sim", "mode", "mode", K_MODE, C(mode)),
+    WHOLE("sim", "step_us", "step-us", K_U32, C(step_us), 1, 1000000),
+    WHOLE("sim", "steps_per_sync", "steps-per-sync", K_U32, C(steps_per_sync), 1, 100000),
+    WHOLE("sim", "seed", "seed", K_U64, C(seed), 0, UINT64_MAX),
+    WHOLE("sim", "die_after_ms", "die-after-ms", K_U64, C(die_after_ms), 0, HX_SIM_MS_MAX),
+    OTHER("sim", "verbose", NULL, K_BOOL, C(verbose)),
+    REAL("drive", "rated_torque_nm", "rated-torque-nm", C(rated_torque_nm), F_POS),
+    REAL("drive", "csp_kp_nm_per_rad", NULL, C(csp_kp_nm_per_rad), F_ANY),
+    REAL("drive", "csp_kd_nms", NULL, C(csp_kd_nms), F_ANY),
+    OTHER("truth", "enabled", NULL, K_BOOL, C(truth)),
+    OTHER("truth", "name", "truth", K_SHM_NAME, C(truth_name)),
+    WHOLE("truth", "every", "truth-every", K_U32, C(truth_every), 1, UINT32_MAX),
+    OTHER("truth", "csv", "truth-csv", K_PATH, C(truth_csv)),
+    REAL("dynamics", "max_substep_s", NULL, D(max_substep_s), F_POS),
+    WHOLE("dynamics", "velocity_iterations", NULL, K_INT, D(velocity_iterations), 1, INT32_MAX),
+    WHOLE("dynamics", "position_iterations", NULL, K_INT, D(position_iterations), 1, INT32_MAX),
+    REAL("dynamics", "gravity_mps2", NULL, D(gravity_mps2), F_NONNEG),
+    OTHER("dynamics", "plate_coupling", NULL, K_BOOL, D(plate_coupling)),
+    REAL("dynamics", "max_torque_nm", NULL, D(max_torque_nm), F_POS),
+    WHOLE("dynamics", "encoder_counts_per_rev", NULL, K_U32, D(encoder_counts_per_rev), 1,
+          UINT32_MAX),
+    REAL("dynamics", "gear_ratio", NULL, D(gear_ratio), F_POS),
+    REAL("dynamics", "rotor_inertia_kgm2", NULL, D(rotor_inertia_kgm2), F_POS),
+    REAL("dynamics", "arm_mass_kg", NULL, D(arm_mass_kg), F_POS),
+    REAL("dynamics", "rod_mass_kg", NULL, D(rod_mass_kg), F_NONNEG),
+    REAL("dynamics", "plate_mass_kg", NULL, D(plate_mass_kg), F_NONNEG),
+    REAL("dynamics", "plate_inertia_x_kgm2", NULL, D(plate_inertia_kgm2[0]), F_NONNEG),
+    REAL("dynamics", "plate_inertia_y_kgm2", NULL, D(plate_inertia_kgm2[1]), F_NONNEG),
+    REAL("dynamics", "plate_inertia_z_kgm2", NULL, D(plate_inertia_kgm2[2]), F_NONNEG),
+    REAL("dynamics", "motor_coulomb_nm", NULL, D(motor_coulomb_nm), F_NONNEG),
+    REAL("dynamics", "motor_viscous_nms", NULL, D(motor_viscous_nms), F_NONNEG),
+    REAL("dynamics", "arm_coulomb_nm", NULL, D(arm_coulomb_nm), F_NONNEG),
+    REAL("dynamics", "arm_viscous_nms", NULL, D(arm_viscous_nms), F_NONNEG),
+    REAL("dynamics", "backlash_rad", NULL, D(backlash_rad), F_NONNEG),
+    REAL("dynamics", "gear_stiffness_nm_per_rad", NULL, D(gear_stiffness_nm_per_rad), F_POS),
+    REAL("dynamics", "gear_damping_nms", NULL, D(gear_damping_nms), F_NONNEG),
+    REAL("disturbances", "mesh_error_rad", NULL, D(mesh_error_rad), F_NONNEG),
+    REAL("disturbances", "mesh_periods_per_rev", NULL, D(mesh_periods_per_rev), F_NONNEG),
+    REAL("disturbances", "vib_torque_nm", NULL, D(vib_torque_nm), F_NONNEG),
+    REAL("disturbances", "vib_corr_s", NULL, D(vib_corr_s), F_POS),
 };
 #undef C
 #undef D
+#undef WHOLE
+#undef REAL
+#undef OTHER
+#define N_KEYS (sizeof keys / sizeof keys[0])
 
-typedef struct ini_ctx {
-    hx_sim_config *c;
-    unsigned fault_seen; /* bit i: [fault<i+1>] seen */
-    bool geometry_seen;  /* the socket axes must follow a changed geometry */
-    char why[200];
-} ini_ctx;
-
-static int set_key(hx_sim_config *c, const key_def *k, const char *v, char *why, size_t n)
+/* Apply one value; name is "[section] key" or "--option" for messages. */
+static int set_key(hx_sim_config *c, const key_def *k, const char *name, const char *v,
+                   char *why, size_t n)
 {
     char *p = (char *)c + k->offset;
     switch (k->type) {
     case K_FLOAT: {
         float f;
-        if (hx_ini_parse_float(v, &f) != HX_OK) {
-            msg(why, n, "'%s' is not a finite number", v);
+        if (get_float(name, v, k->rule, &f, why, n) != 0)
             return -1;
-        }
         memcpy(p, &f, sizeof f);
         return 0;
     }
-    case K_INT: {
-        int32_t i;
-        if (hx_ini_parse_int(v, &i) != HX_OK) {
-            msg(why, n, "'%s' is not a whole number", v);
-            return -1;
-        }
-        int iv = (int)i;
-        memcpy(p, &iv, sizeof iv);
-        return 0;
-    }
-    case K_U32: {
-        uint32_t u;
-        if (parse_u32(v, &u) != 0) {
-            msg(why, n, "'%s' is not a whole number 0..4294967295", v);
-            return -1;
-        }
-        memcpy(p, &u, sizeof u);
-        return 0;
-    }
+    case K_INT:
+    case K_U32:
     case K_U64: {
-        char *end;
-        unsigned long long u = strtoull(v, &end, 0);
-        if (v[0] == '\0' || v[0] == '-' || *end != '\0') {
-            msg(why, n, "'%s' is not a whole number >= 0", v);
+        uint64_t u;
+        if (get_whole(name, v, k->min, k->max, &u, why, n) != 0)
             return -1;
+        if (k->type == K_INT) {
+            int i = (int)u;
+            memcpy(p, &i, sizeof i);
+        } else if (k->type == K_U32) {
+            uint32_t u32 = (uint32_t)u;
+            memcpy(p, &u32, sizeof u32);
+        } else {
+            memcpy(p, &u, sizeof u);
         }
-        uint64_t u64 = u;
-        memcpy(p, &u64, sizeof u64);
         return 0;
     }
     case K_BOOL: {
         bool b;
         if (hx_ini_parse_bool(v, &b) != HX_OK) {
-            msg(why, n, "'%s' is not true/false", v);
+            msg(why, n, "%s '%s' is not true/false", name, v);
             return -1;
         }
         memcpy(p, &b, sizeof b);
         return 0;
     }
     case K_STR16:
-    case K_STR64: {
-        size_t cap = k->type == K_STR16 ? 16u : 64u;
-        if (strlen(v) >= cap || v[0] == '\0') {
-            msg(why, n, "'%s' is empty or longer than %zu characters", v, cap - 1u);
+        if (strlen(v) >= sizeof c->iface || v[0] == '\0') {
+            msg(why, n, "%s '%s' is empty or longer than %zu characters", name, v,
+                sizeof c->iface - 1u);
             return -1;
         }
         memcpy(p, v, strlen(v) + 1u);
         return 0;
-    }
+    case K_SHM_NAME:
+        if (v[0] != '/' || strlen(v) >= sizeof c->truth_name) {
+            msg(why, n, "%s '%s' must start with '/' and have at most %zu characters", name,
+                v, sizeof c->truth_name - 1u);
+            return -1;
+        }
+        memcpy(p, v, strlen(v) + 1u);
+        return 0;
     case K_PATH: /* may be empty: none */
         if (strlen(v) >= HX_SIM_PATH_MAX) {
-            msg(why, n, "'%s' is longer than %d characters", v, HX_SIM_PATH_MAX - 1);
+            msg(why, n, "%s '%s' is longer than %d characters", name, v, HX_SIM_PATH_MAX - 1);
             return -1;
         }
         memcpy(p, v, strlen(v) + 1u);
         return 0;
-    case K_NODES:
-        if (hx_sim_parse_nodes(v, c->node_ids) != 0) {
-            msg(why, n, "'%s' is not six distinct node-IDs 1..127 separated by commas", v);
+    case K_NODES: {
+        char reason[160];
+        if (hx_sim_parse_nodes(v, c->node_ids, reason, sizeof reason) != 0) {
+            msg(why, n, "%s '%s': %s", name, v, reason);
             return -1;
         }
         return 0;
+    }
     case K_MODE:
         if (strcmp(v, "realtime") == 0)
             c->mode = HX_SIM_REALTIME;
         else if (strcmp(v, "lockstep") == 0)
             c->mode = HX_SIM_LOCKSTEP;
         else {
-            msg(why, n, "mode '%s' is neither realtime nor lockstep", v);
+            msg(why, n, "%s '%s' is neither realtime nor lockstep", name, v);
             return -1;
         }
         return 0;
@@ -307,7 +417,45 @@ static int set_key(hx_sim_config *c, const key_def *k, const char *v, char *why,
     return -1;
 }
 
-static int fault_key(ini_ctx *x, const char *section, const char *key, const char *v)
+int hx_sim_config_option(hx_sim_config *c, const char *option, const char *value, char *err,
+                         size_t err_size)
+{
+    char name[40];
+    snprintf(name, sizeof name, "--%s", option);
+    for (size_t i = 0; i < N_KEYS; i++) {
+        const key_def *k = &keys[i];
+        if (k->option == NULL || strcmp(k->option, option) != 0)
+            continue;
+        if (k->type == K_PATH && value[0] == '\0') {
+            msg(err, err_size, "%s '' is not a file name", name);
+            return -1;
+        }
+        if (set_key(c, k, name, value, err, err_size) != 0)
+            return -1;
+        if (k->type == K_NODES)
+            c->nodes_from = (hx_sim_origin){NULL, 0, value};
+        return 0;
+    }
+    msg(err, err_size, "%s is not an option with a value", name);
+    return -1;
+}
+
+/* ---- the INI file ---- */
+
+typedef struct ini_ctx {
+    hx_sim_config *c;
+    const char *file;
+    unsigned key_line[N_KEYS];  /* the line that set keys[i]; 0: not in the file */
+    unsigned fault_line[HX_SIM_FAULTS_MAX]; /* the first key of [fault<i+1>]; 0: none */
+    unsigned fault_node_line[HX_SIM_FAULTS_MAX];
+    unsigned fault_code_line[HX_SIM_FAULTS_MAX];
+    unsigned geometry_first, geometry_last, arm_mm_line;
+    unsigned dynamics_last;     /* the last [dynamics] or [disturbances] key */
+    char why[HX_SIM_ERR_MAX];
+} ini_ctx;
+
+static int fault_key(ini_ctx *x, const char *section, const char *key, const char *v,
+                     unsigned line)
 {
     char *end;
     long i = strtol(section + 5, &end, 10);
@@ -317,35 +465,38 @@ static int fault_key(ini_ctx *x, const char *section, const char *key, const cha
         return -1;
     }
     hx_sim_fault *f = &x->c->faults[i - 1];
-    if (!(x->fault_seen & (1u << (i - 1)))) {
+    if (x->fault_line[i - 1] == 0) {
         memset(f, 0, sizeof *f);
-        x->fault_seen |= 1u << (i - 1);
+        x->fault_line[i - 1] = line;
         if (x->c->n_faults < i)
             x->c->n_faults = (int)i;
     }
+    char name[48];
+    snprintf(name, sizeof name, "[%s] %s", section, key);
+    uint64_t u;
     if (strcmp(key, "node") == 0) {
-        int32_t id;
-        if (hx_ini_parse_int(v, &id) != HX_OK || id < 1 || id > 127) {
-            msg(x->why, sizeof x->why, "node '%s' is not a node-ID 1..127", v);
+        if (get_whole(name, v, NODE_ID_MIN, NODE_ID_MAX, &u, x->why, sizeof x->why) != 0)
             return -1;
-        }
-        f->node_id = (int)id;
+        f->node_id = (int)u;
+        f->from = (hx_sim_origin){x->file, line, NULL};
+        x->fault_node_line[i - 1] = line;
     } else if (strcmp(key, "kind") == 0) {
         if (parse_kind(v, &f->kind) != 0) {
-            msg(x->why, sizeof x->why,
-                "kind '%s' is not emcy, no-heartbeat, sdo-abort or silent", v);
+            msg(x->why, sizeof x->why, "%s '%s' is not " KIND_NAMES, name, v);
             return -1;
         }
     } else if (strcmp(key, "at") == 0) {
-        if (parse_trigger(v, &f->trigger, &f->at_ms) != 0) {
-            msg(x->why, sizeof x->why, "at '%s' is not a time in ms, usr1 or usr2", v);
+        char why[200];
+        if (parse_trigger(v, &f->trigger, &f->at_ms, why, sizeof why) != 0) {
+            msg(x->why, sizeof x->why, "[%s] %s", section, why);
             return -1;
         }
     } else if (strcmp(key, "code") == 0) {
-        if (parse_u32(v, &f->code) != 0) {
-            msg(x->why, sizeof x->why, "code '%s' is not a whole number", v);
+        /* 16 bits for kind emcy: checked at the end, kind may follow */
+        if (get_whole(name, v, 0, UINT32_MAX, &u, x->why, sizeof x->why) != 0)
             return -1;
-        }
+        f->code = (uint32_t)u;
+        x->fault_code_line[i - 1] = line;
     } else {
         msg(x->why, sizeof x->why, "unknown key '%s' in [%s] (node, kind, at, code)", key,
             section);
@@ -358,27 +509,39 @@ static int on_key(void *ctx, const char *section, const char *key, const char *v
                   unsigned line)
 {
     ini_ctx *x = ctx;
-    (void)line;
     if (strncmp(section, "fault", 5) == 0)
-        return fault_key(x, section, key, value) == 0 ? HX_OK : HX_EINVAL;
+        return fault_key(x, section, key, value, line) == 0 ? HX_OK : HX_EINVAL;
     if (strcmp(section, "geometry") == 0) {
         if (hx_kin_geometry_set(&x->c->dyn.geometry, key, value) == HX_OK) {
-            x->geometry_seen = true;
+            if (x->geometry_first == 0)
+                x->geometry_first = line;
+            x->geometry_last = line;
+            if (strcmp(key, "arm_mm") == 0)
+                x->arm_mm_line = line;
             return HX_OK;
         }
         msg(x->why, sizeof x->why,
-            "'%s = %s': not a geometry key of kinematics.h with a number "
+            "[geometry] '%s = %s': not a geometry key of kinematics.h with a number "
             "(see sim/hexa-sim.ini)", key, value);
         return HX_EINVAL;
     }
     bool section_known = false;
-    for (size_t i = 0; i < sizeof keys / sizeof keys[0]; i++) {
+    for (size_t i = 0; i < N_KEYS; i++) {
         if (strcmp(keys[i].section, section) != 0)
             continue;
         section_known = true;
-        if (strcmp(keys[i].key, key) == 0)
-            return set_key(x->c, &keys[i], value, x->why, sizeof x->why) == 0 ? HX_OK
-                                                                              : HX_EINVAL;
+        if (strcmp(keys[i].key, key) != 0)
+            continue;
+        char name[64];
+        snprintf(name, sizeof name, "[%s] %s", section, key);
+        if (set_key(x->c, &keys[i], name, value, x->why, sizeof x->why) != 0)
+            return HX_EINVAL;
+        x->key_line[i] = line;
+        if (keys[i].type == K_NODES)
+            x->c->nodes_from = (hx_sim_origin){x->file, line, NULL};
+        if (strcmp(section, "dynamics") == 0 || strcmp(section, "disturbances") == 0)
+            x->dynamics_last = line;
+        return HX_OK;
     }
     if (section_known)
         msg(x->why, sizeof x->why, "unknown key '%s' in [%s]", key, section);
@@ -387,73 +550,180 @@ static int on_key(void *ctx, const char *section, const char *key, const char *v
     return HX_EINVAL;
 }
 
+static unsigned key_line(const ini_ctx *x, const char *key)
+{
+    for (size_t i = 0; i < N_KEYS; i++)
+        if (strcmp(keys[i].key, key) == 0)
+            return x->key_line[i];
+    return 0;
+}
+
+/* The checks between the keys of [faultN]. */
+static int faults_check(const ini_ctx *x, char *err, size_t n)
+{
+    const hx_sim_config *c = x->c;
+    for (int i = 0; i < c->n_faults; i++) {
+        if (x->fault_line[i] == 0) {
+            int j = i + 1;
+            while (x->fault_line[j] == 0) /* [fault<n_faults>] was seen */
+                j++;
+            msg(err, n, "%s:%u: [fault%d] without [fault%d] (faults are numbered from 1 up)",
+                x->file, x->fault_line[j], j + 1, i + 1);
+            return -1;
+        }
+        if (x->fault_node_line[i] == 0) {
+            msg(err, n, "%s:%u: [fault%d] has no node key (the node-ID, required)", x->file,
+                x->fault_line[i], i + 1);
+            return -1;
+        }
+        const hx_sim_fault *f = &c->faults[i];
+        if (f->kind == HX_SIM_FAULT_EMCY && f->code > EMCY_CODE_MAX) {
+            msg(err, n, "%s:%u: [fault%d] code 0x%X is out of range 0..%u for kind emcy (an "
+                "EMCY error code has 16 bits)", x->file, x->fault_code_line[i], i + 1,
+                (unsigned)f->code, EMCY_CODE_MAX);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+/*
+ * hx_dyn_create() takes the [dynamics] and [geometry] keys together: its
+ * limit on the substep (the gear mesh mode, sim/dyn.h) involves several of
+ * them.  Ask it, and when a shorter max_substep_s would do, find how much
+ * shorter by bisection on hx_dyn_create() itself.
+ */
+static int dyn_check(const ini_ctx *x, char *err, size_t n)
+{
+    hx_dyn *d = NULL;
+    int rc = hx_dyn_create(&x->c->dyn, &d);
+    hx_dyn_destroy(d);
+    if (rc == HX_OK)
+        return 0;
+    hx_dyn_config p = x->c->dyn;
+    float bad = p.max_substep_s, good = 0.0f;
+    for (int i = 0; i < 64 && good == 0.0f; i++) { /* a substep it takes */
+        p.max_substep_s = bad * 0.5f;
+        if (!(p.max_substep_s > 0.0f))
+            break;
+        if (hx_dyn_create(&p, &d) == HX_OK)
+            good = p.max_substep_s;
+        else
+            bad = p.max_substep_s;
+        hx_dyn_destroy(d);
+    }
+    for (int i = 0; i < 20 && good > 0.0f; i++) { /* the largest, within 1e-6 */
+        p.max_substep_s = 0.5f * (good + bad);
+        if (hx_dyn_create(&p, &d) == HX_OK)
+            good = p.max_substep_s;
+        else
+            bad = p.max_substep_s;
+        hx_dyn_destroy(d);
+    }
+    unsigned sub_line = key_line(x, "max_substep_s");
+    if (good > 0.0f && sub_line != 0) {
+        msg(err, n, "%s:%u: [dynamics] max_substep_s %g is too long for the gear mesh mode of "
+            "these settings (hx_dyn_create needs omega * max_substep_s <= 0.5, sim/dyn.h): "
+            "at most %.3g here", x->file, sub_line, (double)x->c->dyn.max_substep_s,
+            (double)good);
+        return -1;
+    }
+    if (good > 0.0f) {
+        /* the default substep: the key that made the mode faster */
+        static const char *const mode_keys[] = {"gear_stiffness_nm_per_rad", "gear_ratio",
+                                                "rotor_inertia_kgm2", "arm_mass_kg",
+                                                "rod_mass_kg"};
+        const char *key = "arm_mm";
+        unsigned line = x->arm_mm_line;
+        for (size_t i = 0; i < sizeof mode_keys / sizeof mode_keys[0]; i++) {
+            unsigned l = key_line(x, mode_keys[i]);
+            if (l > line) {
+                line = l;
+                key = mode_keys[i];
+            }
+        }
+        msg(err, n, "%s:%u: [%s] %s makes the gear mesh mode too fast for max_substep_s %g "
+            "(the default; hx_dyn_create needs omega * max_substep_s <= 0.5, sim/dyn.h): set "
+            "[dynamics] max_substep_s to at most %.3g", x->file, line,
+            strcmp(key, "arm_mm") == 0 ? "geometry" : "dynamics", key,
+            (double)x->c->dyn.max_substep_s, (double)good);
+        return -1;
+    }
+    unsigned line = x->dynamics_last > x->geometry_last ? x->dynamics_last : x->geometry_last;
+    msg(err, n, "%s:%u: the [dynamics] and [geometry] settings together are rejected by "
+        "hx_dyn_create (sim/dyn.h): %s", x->file, line, hx_status_str(rc));
+    return -1;
+}
+
 int hx_sim_config_ini(hx_sim_config *c, const char *file, const char *text, size_t len,
                       char *err, size_t err_size)
 {
-    ini_ctx x = {.c = c};
+    ini_ctx x;
+    memset(&x, 0, sizeof x);
+    x.c = c;
+    x.file = file;
     char scratch[1024];
     hx_ini_error ie = {0, NULL};
     int rc = hx_ini_parse(text, len, scratch, sizeof scratch, on_key, &x, &ie);
-    if (rc == HX_OK) {
-        for (int i = 0; i < c->n_faults; i++)
-            if (!(x.fault_seen & (1u << i))) {
-                msg(err, err_size, "%s: [fault%d] missing (faults are numbered from 1 up)",
-                    file, i + 1);
-                return -1;
-            }
-        if (x.geometry_seen && (hx_kin_center_sockets(&c->dyn.geometry) != HX_OK ||
-                                hx_kin_check_geometry(&c->dyn.geometry) != HX_OK)) {
-            msg(err, err_size, "%s: [geometry] does not describe a Hexa that can reach "
-                "its home pose", file);
-            return -1;
-        }
-        return 0;
+    if (rc != HX_OK) {
+        const char *why =
+            x.why[0] != '\0' ? x.why : (ie.what != NULL ? ie.what : hx_status_str(rc));
+        if (ie.line != 0)
+            msg(err, err_size, "%s:%u: %s", file, ie.line, why);
+        else
+            msg(err, err_size, "%s: %s", file, why);
+        return -1;
     }
-    const char *why = x.why[0] != '\0' ? x.why : (ie.what != NULL ? ie.what : hx_status_str(rc));
-    if (ie.line != 0)
-        msg(err, err_size, "%s:%u: %s", file, ie.line, why);
+    if (faults_check(&x, err, err_size) != 0)
+        return -1;
+    if (x.geometry_first != 0 && (hx_kin_center_sockets(&c->dyn.geometry) != HX_OK ||
+                                  hx_kin_check_geometry(&c->dyn.geometry) != HX_OK)) {
+        char lines[32] = "";
+        if (x.geometry_last != x.geometry_first)
+            msg(lines, sizeof lines, " (keys on lines %u..%u)", x.geometry_first,
+                x.geometry_last);
+        msg(err, err_size, "%s:%u: [geometry]%s does not describe a Hexa that can reach its "
+            "home pose", file, x.geometry_first, lines);
+        return -1;
+    }
+    if ((x.geometry_first != 0 || x.dynamics_last != 0) && dyn_check(&x, err, err_size) != 0)
+        return -1;
+    return 0;
+}
+
+/* "FILE:LINE: [faultN]" or "--fault 'SPEC'" */
+static void fault_where(char *buf, size_t n, const hx_sim_fault *f, int index)
+{
+    if (f->from.file != NULL)
+        msg(buf, n, "%s:%u: [fault%d]", f->from.file, f->from.line, index + 1);
+    else if (f->from.arg != NULL)
+        msg(buf, n, "--fault '%s':", f->from.arg);
     else
-        msg(err, err_size, "%s: %s", file, why);
-    return -1;
+        msg(buf, n, "fault %d:", index + 1);
 }
 
 int hx_sim_config_check(const hx_sim_config *c, char *err, size_t err_size)
 {
-    if (c->step_us == 0 || c->step_us > 1000000u) {
-        msg(err, err_size, "step_us %u is not 1..1000000", (unsigned)c->step_us);
-        return -1;
-    }
-    if (c->steps_per_sync == 0 || c->steps_per_sync > 100000u) {
-        msg(err, err_size, "steps_per_sync %u is not 1..100000", (unsigned)c->steps_per_sync);
-        return -1;
-    }
-    if (c->truth_every == 0) {
-        msg(err, err_size, "truth every must be >= 1");
-        return -1;
-    }
-    if (!(c->rated_torque_nm > 0.0f)) {
-        msg(err, err_size, "rated_torque_nm must be > 0");
-        return -1;
-    }
-    if (c->truth_name[0] != '/') {
-        msg(err, err_size, "truth name '%s' must start with '/'", c->truth_name);
-        return -1;
-    }
     for (int i = 0; i < c->n_faults; i++) {
         const hx_sim_fault *f = &c->faults[i];
         bool known = false;
         for (int j = 0; j < HX_SIM_NODES; j++)
             known |= c->node_ids[j] == f->node_id;
-        if (!known) {
-            msg(err, err_size, "fault %d: node %d is not one of the simulated nodes", i + 1,
-                f->node_id);
-            return -1;
-        }
-        if (f->kind == HX_SIM_FAULT_EMCY && f->code > 0xFFFFu) {
-            msg(err, err_size, "fault %d: EMCY code 0x%X is not 16-bit", i + 1,
-                (unsigned)f->code);
-            return -1;
-        }
+        if (known)
+            continue;
+        char where[HX_SIM_PATH_MAX], nodes_from[HX_SIM_PATH_MAX];
+        fault_where(where, sizeof where, f, i);
+        const hx_sim_origin *o = &c->nodes_from;
+        if (o->file != NULL)
+            msg(nodes_from, sizeof nodes_from, "[bus] nodes at %s:%u", o->file, o->line);
+        else if (o->arg != NULL)
+            msg(nodes_from, sizeof nodes_from, "--nodes");
+        else
+            msg(nodes_from, sizeof nodes_from, "the default");
+        const int *id = c->node_ids;
+        msg(err, err_size, "%s node %d is not one of the simulated nodes %d,%d,%d,%d,%d,%d (%s)",
+            where, f->node_id, id[0], id[1], id[2], id[3], id[4], id[5], nodes_from);
+        return -1;
     }
     return 0;
 }

@@ -16,6 +16,9 @@
 #define HX_SIM_FAULTS_MAX 16
 #define HX_SIM_ERR_MAX 320
 #define HX_SIM_PATH_MAX 256 /* truth_csv, with the terminating NUL */
+/* The largest simulated time in ms (die_after_ms, a fault's at): its ns
+ * must fit the uint64_t simulated clock. */
+#define HX_SIM_MS_MAX (UINT64_MAX / 1000000u)
 
 typedef enum hx_sim_mode { HX_SIM_REALTIME = 0, HX_SIM_LOCKSTEP = 1 } hx_sim_mode;
 
@@ -32,13 +35,23 @@ typedef enum hx_sim_trigger {
     HX_SIM_ON_USR2      /* when the process receives SIGUSR2 */
 } hx_sim_trigger;
 
+/* Where a setting came from, for the messages of checks that involve
+ * several settings.  The strings are the caller's (the INI file name, the
+ * command-line argument) and must outlive the configuration. */
+typedef struct hx_sim_origin {
+    const char *file; /* the INI file, or NULL */
+    unsigned line;    /* its line, with file */
+    const char *arg;  /* the command-line argument, or NULL; both NULL: the default */
+} hx_sim_origin;
+
 typedef struct hx_sim_fault {
     int node_id;            /* a configured node-ID */
     hx_sim_fault_kind kind;
     hx_sim_trigger trigger;
-    uint64_t at_ms;         /* simulated ms, for HX_SIM_AT_TIME */
+    uint64_t at_ms;         /* simulated ms, for HX_SIM_AT_TIME, 0..HX_SIM_MS_MAX */
     uint32_t code;          /* EMCY: CiA 402 error code (default 0x2310);
                                SDO abort: abort code (default 0x08000000) */
+    hx_sim_origin from;     /* [faultN]'s node line, or the --fault spec */
 } hx_sim_fault;
 
 typedef struct hx_sim_config {
@@ -55,31 +68,57 @@ typedef struct hx_sim_config {
     bool truth;                     /* publish the ground truth; default true */
     uint32_t truth_every;           /* publish every n-th step; default 1 */
     char truth_csv[HX_SIM_PATH_MAX]; /* one CSV row of the truth per SYNC; "": none */
-    uint64_t die_after_ms;          /* SIGKILL itself at this simulated ms; 0: never */
+    uint64_t die_after_ms;          /* SIGKILL itself at this simulated ms, 0..HX_SIM_MS_MAX;
+                                       0: never */
     bool verbose;                   /* log faults and overruns on stderr; default false */
     hx_dyn_config dyn;              /* hx_dyn_default_config(), seed from `seed` */
     hx_sim_fault faults[HX_SIM_FAULTS_MAX];
     int n_faults;
+    hx_sim_origin nodes_from;       /* where node_ids came from */
 } hx_sim_config;
 
 void hx_sim_default_config(hx_sim_config *c);
 
 /*
- * Apply an INI text (file name only for messages).  On failure err gets
- * "FILE:LINE: reason" and the return value is non-zero.
+ * Whole numbers, here and on the command line, are decimal without a leading
+ * zero ("010" is an error, not 8 or 10) or 0x hexadecimal; each setting has
+ * one range, the same in the INI file and on the command line.  Floats must
+ * be finite as float.
+ */
+
+/*
+ * Apply an INI text.  file names it in messages and is kept (in
+ * hx_sim_origin) for hx_sim_config_check().  Every value is checked where it
+ * is read, and the checks that involve several keys of the file (faults'
+ * numbering and EMCY codes, [geometry], the [dynamics] as hx_dyn_create()
+ * takes them) at the end.  On failure err gets "FILE:LINE: [section] key
+ * ..." and the return value is non-zero.
  */
 int hx_sim_config_ini(hx_sim_config *c, const char *file, const char *text, size_t len,
                       char *err, size_t err_size);
 
+/*
+ * Apply the command-line option --OPTION VALUE (option without the dashes:
+ * "iface", "nodes", "mode", "step-us", "steps-per-sync", "seed",
+ * "rated-torque-nm", "truth", "truth-every", "truth-csv", "die-after-ms"),
+ * with the definition and range of its INI key.  value is kept for messages.
+ * 0, or -1 with err "--OPTION 'VALUE' ...".
+ */
+int hx_sim_config_option(hx_sim_config *c, const char *option, const char *value, char *err,
+                         size_t err_size);
+
 /* A fault spec "NODE:KIND[@MS|@usr1|@usr2][:CODE]", KIND emcy, no-heartbeat,
- * sdo-abort or silent.  0 or -1 (err written). */
+ * sdo-abort or silent (the spec is kept for messages).  0, or -1 with err
+ * "'SPEC': reason". */
 int hx_sim_parse_fault(const char *spec, hx_sim_fault *f, char *err, size_t err_size);
 
-/* "1,2,3,4,5,6": six distinct node-IDs 1..127.  0 or -1. */
-int hx_sim_parse_nodes(const char *s, int ids[HX_SIM_NODES]);
+/* "1,2,3,4,5,6": six distinct node-IDs 1..127.  0, or -1 with err the
+ * reason. */
+int hx_sim_parse_nodes(const char *s, int ids[HX_SIM_NODES], char *err, size_t err_size);
 
-/* Cross-field checks after everything is applied (faults name configured
- * nodes, ...).  0 or -1 (err written). */
+/* The checks between the file and the command line, after everything is
+ * applied: every fault names a configured node.  0 or -1 (err written,
+ * naming the fault's FILE:LINE or --fault). */
 int hx_sim_config_check(const hx_sim_config *c, char *err, size_t err_size);
 
 #endif

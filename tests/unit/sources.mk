@@ -33,6 +33,9 @@ UNIT_TESTS += co_402_drive
 UNIT_TESTS += co_nmt_slave
 UNIT_TESTS += co_pdo_slave
 UNIT_TESTS += sim_dyn
+# hexa-sim's settings: one range per setting for the file and the options.
+UNIT_TESTS += sim_config
+test_sim_config_SRCS := sim/sim_config.c
 UNIT_TESTS += co_od
 UNIT_TESTS += hx_co
 test_hx_co_SRCS := tools/hx-co-src/parse.c tools/hx-co-src/decode.c
