@@ -6,10 +6,13 @@
 #include "hexavis/status.h"
 
 #include <errno.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 static const float DEG = 0.017453292519943295f;
 
@@ -131,14 +134,18 @@ int ctl_parse_pose(const char *s, hx_pose *out)
 
 typedef struct load_ctx {
     ctl_config *c;
-    char why[160];
-    /* [pid] applies to every joint not given its own value in [jointN] */
-    unsigned joint_set[CTL_ARMS];
+    char why[240];
 } load_ctx;
 
-static int bad(load_ctx *x, const char *fmt, const char *a, const char *b)
+#if defined(__GNUC__)
+__attribute__((format(printf, 2, 3)))
+#endif
+static int bad(load_ctx *x, const char *fmt, ...)
 {
-    snprintf(x->why, sizeof x->why, fmt, a, b);
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(x->why, sizeof x->why, fmt, ap);
+    va_end(ap);
     return HX_EINVAL;
 }
 
@@ -147,11 +154,8 @@ static int get_float(load_ctx *x, const char *key, const char *v, float lo, floa
     float f;
     if (hx_ini_parse_float(v, &f) != HX_OK)
         return bad(x, "%s: '%s' is not a number", key, v);
-    if (!(f >= lo && f <= hi)) {
-        snprintf(x->why, sizeof x->why, "%s: %s is outside %g..%g", key, v, (double)lo,
-                 (double)hi);
-        return HX_EINVAL;
-    }
+    if (!(f >= lo && f <= hi))
+        return bad(x, "%s: %s is outside %g..%g", key, v, (double)lo, (double)hi);
     *out = f;
     return HX_OK;
 }
@@ -162,13 +166,29 @@ static int get_int(load_ctx *x, const char *key, const char *v, int32_t lo, int3
     int32_t n;
     if (hx_ini_parse_int(v, &n) != HX_OK)
         return bad(x, "%s: '%s' is not a whole number", key, v);
-    if (n < lo || n > hi) {
-        snprintf(x->why, sizeof x->why, "%s: %s is outside %ld..%ld", key, v, (long)lo,
-                 (long)hi);
-        return HX_EINVAL;
-    }
+    if (n < lo || n > hi)
+        return bad(x, "%s: %s is outside %ld..%ld", key, v, (long)lo, (long)hi);
     *out = n;
     return HX_OK;
+}
+
+static int get_u32(load_ctx *x, const char *key, const char *v, int32_t lo, int32_t hi,
+                   uint32_t *out)
+{
+    int32_t n = 0;
+    int rc = get_int(x, key, v, lo, hi, &n);
+    if (rc == HX_OK)
+        *out = (uint32_t)n;
+    return rc;
+}
+
+static int get_u16(load_ctx *x, const char *key, const char *v, uint16_t *out)
+{
+    int32_t n = 0;
+    int rc = get_int(x, key, v, 1, 65535, &n);
+    if (rc == HX_OK)
+        *out = (uint16_t)n;
+    return rc;
 }
 
 static const char *const JOINT_KEYS[] = {"kp", "ki_per_s", "kd_s", "tau_s", "torque_limit_nm",
@@ -186,100 +206,107 @@ static int joint_key(load_ctx *x, int arm, const char *key, const char *v)
         if (rc != HX_OK)
             return rc;
         for (int i = 0; i < CTL_ARMS; i++) {
-            if (arm >= 0 ? i != arm : (x->joint_set[i] & (1u << k)) != 0)
+            if (arm >= 0 ? i != arm : (x->c->joint_set[i] & (1u << k)) != 0)
                 continue;
             float *field = &x->c->joint[i].kp + k;
             *field = f;
             if (arm >= 0)
-                x->joint_set[i] |= 1u << k;
+                x->c->joint_set[i] |= 1u << k;
         }
         return HX_OK;
     }
     return bad(x, "unknown key '%s' in [%s]", key, arm >= 0 ? "jointN" : "pid");
 }
 
-static int on_key(void *ctx, const char *sec, const char *key, const char *v, unsigned line)
+/*
+ * "a,b,...": six distinct node-IDs 1..127, decimal or 0x hexadecimal.  A
+ * decimal with a leading zero is refused: strtol's base 0 (hexa-sim's
+ * reading) takes "010" for octal 8 where decimal says 10, and the two
+ * programs must never name different nodes from one list.
+ */
+static int parse_nodes(load_ctx *x, const char *v, uint8_t out[CTL_ARMS])
 {
-    load_ctx *x = ctx;
+    uint8_t ids[CTL_ARMS];
+    int k = 0;
+    const char *p = v;
+    for (int item = 1;; item++) {
+        const char *comma = strchr(p, ',');
+        size_t n = comma != NULL ? (size_t)(comma - p) : strlen(p);
+        while (n > 0 && (*p == ' ' || *p == '\t')) {
+            p++;
+            n--;
+        }
+        while (n > 0 && (p[n - 1] == ' ' || p[n - 1] == '\t'))
+            n--;
+        char tok[16];
+        if (n == 0)
+            return bad(x, "nodes: '%s': item %d is empty", v, item);
+        if (n >= sizeof tok)
+            return bad(x, "nodes: '%s': item %d is not a node-ID 1..127", v, item);
+        memcpy(tok, p, n);
+        tok[n] = '\0';
+        const char *digits = tok + (tok[0] == '+' || tok[0] == '-');
+        if (digits[0] == '0' && digits[1] >= '0' && digits[1] <= '9')
+            return bad(x,
+                       "nodes: '%s': '%s' has a leading zero (decimal or 0x hexadecimal only: "
+                       "another reader could take it for octal)",
+                       v, tok);
+        int32_t id;
+        if (hx_ini_parse_int(tok, &id) != HX_OK || id < 1 || id > 127)
+            return bad(x, "nodes: '%s': '%s' is not a node-ID 1..127", v, tok);
+        if (k == CTL_ARMS)
+            return bad(x, "nodes: '%s' has more than six node-IDs", v);
+        for (int j = 0; j < k; j++)
+            if (ids[j] == id)
+                return bad(x, "nodes: '%s' names node %ld twice", v, (long)id);
+        ids[k++] = (uint8_t)id;
+        if (comma == NULL)
+            break;
+        p = comma + 1;
+    }
+    if (k != CTL_ARMS)
+        return bad(x, "nodes: '%s' has %d node-IDs, not six", v, k);
+    memcpy(out, ids, sizeof ids);
+    return HX_OK;
+}
+
+static int apply_key(load_ctx *x, const char *sec, const char *key, const char *v, unsigned line)
+{
     ctl_config *c = x->c;
-    int32_t n;
-    int rc;
     if (strcmp(sec, "bus") == 0) {
         if (strcmp(key, "iface") == 0) {
             if (v[0] == '\0' || strlen(v) > 15)
-                return bad(x, "iface: '%s' must be 1..15 characters%s", v, "");
+                return bad(x, "iface: '%s' must be 1..15 characters", v);
             strcpy(c->iface, v);
             return HX_OK;
         }
-        if (strcmp(key, "nodes") == 0) {
-            char buf[64];
-            if (strlen(v) >= sizeof buf)
-                return bad(x, "nodes: '%s' is too long%s", v, "");
-            strcpy(buf, v);
-            int k = 0;
-            for (char *tok = strtok(buf, ","); tok != NULL; tok = strtok(NULL, ",")) {
-                while (*tok == ' ')
-                    tok++;
-                if (k == CTL_ARMS || hx_ini_parse_int(tok, &n) != HX_OK || n < 1 || n > 127)
-                    return bad(x, "nodes: '%s' is not six node-IDs 1..127%s", v, "");
-                for (int j = 0; j < k; j++)
-                    if (c->nodes[j] == n)
-                        return bad(x, "nodes: '%s' names node %s twice", v, tok);
-                c->nodes[k++] = (uint8_t)n;
-            }
-            if (k != CTL_ARMS)
-                return bad(x, "nodes: '%s' is not six node-IDs 1..127%s", v, "");
-            return HX_OK;
-        }
+        if (strcmp(key, "nodes") == 0)
+            return parse_nodes(x, v, c->nodes);
         if (strcmp(key, "rated_torque_nm") == 0)
             return get_float(x, key, v, 1e-6f, 1000.0f, &c->rated_torque_nm);
         if (strcmp(key, "counts_per_arm_rev") == 0)
             return get_int(x, key, v, 1, 1 << 30, &c->counts_per_arm_rev);
-        if (strcmp(key, "heartbeat_ms") == 0) {
-            rc = get_int(x, key, v, 1, 65535, &n);
-            c->heartbeat_ms = (uint16_t)n;
-            return rc;
-        }
-        if (strcmp(key, "heartbeat_timeout_ms") == 0) {
-            rc = get_int(x, key, v, 1, 65535, &n);
-            c->heartbeat_timeout_ms = (uint16_t)n;
-            return rc;
-        }
-        if (strcmp(key, "bootup_timeout_ms") == 0) {
-            rc = get_int(x, key, v, 1, 600000, &n);
-            c->bootup_timeout_ms = (uint32_t)n;
-            return rc;
-        }
-        if (strcmp(key, "sdo_timeout_ms") == 0) {
-            rc = get_int(x, key, v, 1, 60000, &n);
-            c->sdo_timeout_ms = (uint32_t)n;
-            return rc;
-        }
-        if (strcmp(key, "pdo_deadline_us") == 0) {
-            rc = get_int(x, key, v, 1, 1000000, &n);
-            c->pdo_deadline_us = (uint32_t)n;
-            return rc;
-        }
+        if (strcmp(key, "heartbeat_ms") == 0)
+            return get_u16(x, key, v, &c->heartbeat_ms);
+        if (strcmp(key, "heartbeat_timeout_ms") == 0)
+            return get_u16(x, key, v, &c->heartbeat_timeout_ms);
+        if (strcmp(key, "bootup_timeout_ms") == 0)
+            return get_u32(x, key, v, 1, 600000, &c->bootup_timeout_ms);
+        if (strcmp(key, "sdo_timeout_ms") == 0)
+            return get_u32(x, key, v, 1, 60000, &c->sdo_timeout_ms);
+        if (strcmp(key, "pdo_deadline_us") == 0)
+            return get_u32(x, key, v, 1, 1000000, &c->pdo_deadline_us);
         if (strcmp(key, "pdo_miss_limit") == 0)
             return get_int(x, key, v, 0, 100000, &c->pdo_miss_limit);
     } else if (strcmp(sec, "loop") == 0) {
         if (strcmp(key, "rate_hz") == 0)
             return get_float(x, key, v, 1.0f, 10000.0f, &c->rate_hz);
-        if (strcmp(key, "enable_timeout_ms") == 0) {
-            rc = get_int(x, key, v, 1, 600000, &n);
-            c->enable_timeout_ms = (uint32_t)n;
-            return rc;
-        }
-        if (strcmp(key, "tpdo_wait_ms") == 0) {
-            rc = get_int(x, key, v, 0, 10000, &n);
-            c->tpdo_wait_ms = (uint32_t)n;
-            return rc;
-        }
-        if (strcmp(key, "stop_timeout_ms") == 0) {
-            rc = get_int(x, key, v, 1, 600000, &n);
-            c->stop_timeout_ms = (uint32_t)n;
-            return rc;
-        }
+        if (strcmp(key, "enable_timeout_ms") == 0)
+            return get_u32(x, key, v, 1, 600000, &c->enable_timeout_ms);
+        if (strcmp(key, "tpdo_wait_ms") == 0)
+            return get_u32(x, key, v, 0, 10000, &c->tpdo_wait_ms);
+        if (strcmp(key, "stop_timeout_ms") == 0)
+            return get_u32(x, key, v, 1, 600000, &c->stop_timeout_ms);
     } else if (strcmp(sec, "pid") == 0) {
         return joint_key(x, -1, key, v);
     } else if (strncmp(sec, "joint", 5) == 0 && sec[5] >= '1' && sec[5] <= '6' && sec[6] == 0) {
@@ -290,12 +317,12 @@ static int on_key(void *ctx, const char *sec, const char *key, const char *v, un
     } else if (strcmp(sec, "trajectory") == 0) {
         if (strcmp(key, "mode") == 0) {
             if (ctl_parse_mode(v, &c->mode) != 0)
-                return bad(x, "mode: '%s' is not hold, p2p, sweep or helix%s", v, "");
+                return bad(x, "mode: '%s' is not hold, p2p, sweep or helix", v);
             return HX_OK;
         }
         if (strcmp(key, "target") == 0) {
             if (ctl_parse_pose(v, &c->target) != 0)
-                return bad(x, "target: '%s' is not X,Y,Z,ALPHA,BETA,GAMMA (mm, deg)%s", v, "");
+                return bad(x, "target: '%s' is not X,Y,Z,ALPHA,BETA,GAMMA (mm, deg)", v);
             c->target_line = line;
             return HX_OK;
         }
@@ -322,13 +349,11 @@ static int on_key(void *ctx, const char *sec, const char *key, const char *v, un
     } else if (strcmp(sec, "control") == 0) {
         if (strcmp(key, "mode") == 0) {
             if (ctl_parse_control(v, &c->control) != 0)
-                return bad(x, "mode: '%s' is not pid, double-pid, hybrid-bfo or hybrid-rigid%s",
-                           v, "");
+                return bad(x, "mode: '%s' is not pid, double-pid, hybrid-bfo or hybrid-rigid", v);
             return HX_OK;
         }
     } else if (strcmp(sec, "outer") == 0) {
         hx_outer_config *o = &c->outer;
-        float deg;
         if (strcmp(key, "gain") == 0)
             return get_float(x, key, v, 1e-3f, 1.0f, &o->gain);
         if (strcmp(key, "max_step_mm") == 0)
@@ -342,8 +367,10 @@ static int on_key(void *ctx, const char *sec, const char *key, const char *v, un
                      : strcmp(key, "tol_deg") == 0        ? &o->tol_rad
                                                           : NULL;
         if (rad != NULL) {
-            rc = get_float(x, key, v, strcmp(key, "tol_deg") == 0 ? 0.0f : 1e-4f, 30.0f, &deg);
-            *rad = deg * DEG;
+            float deg;
+            int rc = get_float(x, key, v, strcmp(key, "tol_deg") == 0 ? 0.0f : 1e-4f, 30.0f, &deg);
+            if (rc == HX_OK)
+                *rad = deg * DEG;
             return rc;
         }
         if (strcmp(key, "max_iterations") == 0)
@@ -352,11 +379,8 @@ static int on_key(void *ctx, const char *sec, const char *key, const char *v, un
             return get_float(x, key, v, 0.0f, 60.0f, &c->outer_settle_s);
         if (strcmp(key, "correction_s") == 0)
             return get_float(x, key, v, 0.001f, 60.0f, &c->outer_correction_s);
-        if (strcmp(key, "timeout_ms") == 0) {
-            rc = get_int(x, key, v, 1, 600000, &n);
-            c->vision_timeout_ms = (uint32_t)n;
-            return rc;
-        }
+        if (strcmp(key, "timeout_ms") == 0)
+            return get_u32(x, key, v, 1, 600000, &c->vision_timeout_ms);
     } else if (strcmp(sec, "double_loop") == 0) {
         if (strcmp(key, "ki_per_s") == 0)
             return get_float(x, key, v, 0.0f, 1000.0f, &c->dloop_ki_per_s);
@@ -371,7 +395,7 @@ static int on_key(void *ctx, const char *sec, const char *key, const char *v, un
             else if (strcmp(v, "device") == 0)
                 c->camera = CTL_CAMERA_DEVICE;
             else
-                return bad(x, "camera: '%s' is not sim, files or device%s", v, "");
+                return bad(x, "camera: '%s' is not sim, files or device", v);
             return HX_OK;
         }
         char *path = strcmp(key, "left") == 0     ? c->camera_left
@@ -382,23 +406,70 @@ static int on_key(void *ctx, const char *sec, const char *key, const char *v, un
                                                   : NULL;
         if (path != NULL) {
             if (strlen(v) >= CTL_PATH_MAX)
-                return bad(x, "%s: longer than 255 characters%s", key, "");
+                return bad(x, "%s: longer than %d characters", key, CTL_PATH_MAX - 1);
             strcpy(path, v);
             return HX_OK;
         }
         if (strcmp(key, "video_every") == 0)
             return get_int(x, key, v, 1, 100000, &c->video_every);
     } else if (strcmp(sec, "geometry") == 0) {
-        rc = hx_kin_geometry_set(&c->geom, key, v);
-        if (rc != HX_OK)
+        /* ctl_config_finish() rebuilds the geometry from the values kept */
+        if (strlen(v) >= sizeof c->keys[0].value)
+            return bad(x, "%s: '%s' is longer than %zu characters", key, v,
+                       sizeof c->keys[0].value - 1);
+        if (hx_kin_geometry_set(&c->geom, key, v) != HX_OK)
             return bad(x, "geometry: unknown key or bad value '%s = %s'", key, v);
         if (strcmp(key, "home_z_mm") == 0 && c->target_line == 0)
             c->target = c->geom.home;
         return HX_OK;
     } else {
-        return bad(x, "unknown section [%s]%s", sec, "");
+        return bad(x, "unknown section [%s]", sec);
     }
     return bad(x, "unknown key '%s' in [%s]", key, sec);
+}
+
+const ctl_key_set *ctl_config_key(const ctl_config *c, const char *section, const char *key)
+{
+    for (int i = 0; i < c->n_keys; i++)
+        if (strcmp(c->keys[i].section, section) == 0 && strcmp(c->keys[i].key, key) == 0)
+            return &c->keys[i];
+    return NULL;
+}
+
+static int record_key(load_ctx *x, const char *sec, const char *key, const char *v, unsigned line)
+{
+    ctl_config *c = x->c;
+    ctl_key_set *k = (ctl_key_set *)ctl_config_key(c, sec, key);
+    if (k == NULL) {
+        if (c->n_keys == CTL_KEYS_MAX)
+            return bad(x, "more than %d keys", CTL_KEYS_MAX);
+        k = &c->keys[c->n_keys++];
+        snprintf(k->section, sizeof k->section, "%s", sec);
+        snprintf(k->key, sizeof k->key, "%s", key);
+    }
+    snprintf(k->value, sizeof k->value, "%s", v);
+    k->line = line;
+    return HX_OK;
+}
+
+static int on_key(void *ctx, const char *sec, const char *key, const char *v, unsigned line)
+{
+    load_ctx *x = ctx;
+    int rc = apply_key(x, sec, key, v, line);
+    return rc == HX_OK ? record_key(x, sec, key, v, line) : rc;
+}
+
+int ctl_config_set(ctl_config *c, const char *section, const char *key, const char *value,
+                   char *msg, size_t msg_size)
+{
+    load_ctx x;
+    memset(&x, 0, sizeof x);
+    x.c = c;
+    if (on_key(&x, section, key, value, 0) != HX_OK) {
+        snprintf(msg, msg_size, "%s", x.why);
+        return -1;
+    }
+    return 0;
 }
 
 int ctl_config_load(ctl_config *c, const char *path, char *msg, size_t msg_size)
@@ -412,9 +483,10 @@ int ctl_config_load(ctl_config *c, const char *path, char *msg, size_t msg_size)
         return -1;
     }
     if (rd != 0) {
-        snprintf(msg, msg_size, "%s: cannot open", path);
+        snprintf(msg, msg_size, "%s: cannot open: %s", path, strerror(-rd));
         return -1;
     }
+    snprintf(c->source, sizeof c->source, "%s", path);
     char scratch[512];
     load_ctx x;
     memset(&x, 0, sizeof x);
@@ -431,29 +503,330 @@ int ctl_config_load(ctl_config *c, const char *path, char *msg, size_t msg_size)
     return 0;
 }
 
+/* "FILE:LINE: " of a key set in the file, else "". */
+static const char *where(const ctl_config *c, const ctl_key_set *k, char *buf, size_t size)
+{
+    buf[0] = '\0';
+    if (k != NULL && k->line > 0 && c->source[0] != '\0')
+        snprintf(buf, size, "%s:%u: ", c->source, k->line);
+    return buf;
+}
+
+/* The defaults with every [geometry] key set except skip (an index into
+ * c->keys, or -1), then re-centred and checked. */
+static int geometry_with(const ctl_config *c, int skip, hx_kin_geometry *g)
+{
+    *g = hx_kin_default_geometry();
+    for (int i = 0; i < c->n_keys; i++)
+        if (i != skip && strcmp(c->keys[i].section, "geometry") == 0 &&
+            hx_kin_geometry_set(g, c->keys[i].key, c->keys[i].value) != HX_OK)
+            return HX_EINVAL; /* cannot happen: each was accepted when read */
+    int rc = hx_kin_center_sockets(g);
+    return rc == HX_OK ? hx_kin_check_geometry(g) : rc;
+}
+
+static int geometry_alone(const ctl_key_set *k)
+{
+    hx_kin_geometry g = hx_kin_default_geometry();
+    int rc = hx_kin_geometry_set(&g, k->key, k->value);
+    if (rc == HX_OK)
+        rc = hx_kin_center_sockets(&g);
+    return rc == HX_OK ? hx_kin_check_geometry(&g) : rc;
+}
+
+/*
+ * Which [geometry] key makes the robot unusable: the one (or the few)
+ * without which the rest would be usable; failing that, the first that is
+ * unusable on its own over the defaults; failing that, all of them.  The
+ * check itself is hx_kin_check_geometry()'s and hx_kin_center_sockets()'s.
+ */
+static void describe_geometry(const ctl_config *c, int rc, char *msg, size_t size)
+{
+    const char *why = rc == HX_EUNREACHABLE ? "an arm cannot reach the home pose" : hx_status_str(rc);
+    int culprit[CTL_KEYS_MAX], n = 0, n_geom = 0, first = -1;
+    hx_kin_geometry g;
+    for (int i = 0; i < c->n_keys; i++) {
+        if (strcmp(c->keys[i].section, "geometry") != 0)
+            continue;
+        n_geom++;
+        if (first < 0)
+            first = i;
+        if (geometry_with(c, i, &g) == HX_OK)
+            culprit[n++] = i;
+    }
+    if (n == 0)
+        for (int i = 0; i < c->n_keys && n == 0; i++)
+            if (strcmp(c->keys[i].section, "geometry") == 0 && geometry_alone(&c->keys[i]) != HX_OK)
+                culprit[n++] = i;
+    char loc[CTL_PATH_MAX + 16];
+    if (n_geom == 0) {
+        snprintf(msg, size, "[geometry] is not a usable robot: %s", why);
+        return;
+    }
+    if (n == 1) {
+        const ctl_key_set *k = &c->keys[culprit[0]];
+        snprintf(msg, size, "%s[geometry] %s = %s is not a usable robot: %s",
+                 where(c, k, loc, sizeof loc), k->key, k->value, why);
+        return;
+    }
+    /* several keys together: name them all, each with its line */
+    size_t len = (size_t)snprintf(msg, size, "%s[geometry] ",
+                                  where(c, &c->keys[n > 0 ? culprit[0] : first], loc, sizeof loc));
+    int listed = 0;
+    for (int i = 0; i < c->n_keys && len < size; i++) {
+        bool named = false;
+        for (int j = 0; j < n; j++)
+            named = named || culprit[j] == i;
+        if (!(n > 0 ? named : strcmp(c->keys[i].section, "geometry") == 0))
+            continue;
+        len += (size_t)snprintf(msg + len, size - len, "%s%s = %s (line %u)", listed ? ", " : "",
+                                c->keys[i].key, c->keys[i].value, c->keys[i].line);
+        listed++;
+    }
+    if (len < size)
+        snprintf(msg + len, size - len, " together are not a usable robot: %s", why);
+}
+
 int ctl_config_finish(ctl_config *c, char *msg, size_t msg_size)
 {
-    int rc = hx_kin_center_sockets(&c->geom);
+    char loc[CTL_PATH_MAX + 16];
+    hx_kin_geometry g = c->geom;
+    int rc = hx_kin_center_sockets(&g);
     if (rc == HX_OK)
-        rc = hx_kin_check_geometry(&c->geom);
+        rc = hx_kin_check_geometry(&g);
     if (rc != HX_OK) {
-        snprintf(msg, msg_size, "[geometry] is not a usable robot: %s", hx_status_str(rc));
+        describe_geometry(c, rc, msg, msg_size);
         return -1;
     }
+    c->geom = g;
     hx_outer probe;
     if (hx_outer_init(&probe, &c->outer) != HX_OK) {
         snprintf(msg, msg_size, "[outer] settings rejected (gain 0..1, positive steps and bounds)");
         return -1;
     }
     if ((float)c->pdo_deadline_us * 1e-6f >= 1.0f / c->rate_hz) {
-        snprintf(msg, msg_size, "pdo_deadline_us %u is not shorter than the %g Hz cycle",
-                 (unsigned)c->pdo_deadline_us, (double)c->rate_hz);
+        const ctl_key_set *k = ctl_config_key(c, "bus", "pdo_deadline_us");
+        if (k == NULL || k->line == 0)
+            k = ctl_config_key(c, "loop", "rate_hz");
+        snprintf(msg, msg_size, "%spdo_deadline_us %u is not shorter than the %g Hz cycle (rate_hz)",
+                 where(c, k, loc, sizeof loc), (unsigned)c->pdo_deadline_us, (double)c->rate_hz);
         return -1;
     }
     if (c->heartbeat_timeout_ms <= c->heartbeat_ms) {
-        snprintf(msg, msg_size, "heartbeat_timeout_ms %u must exceed heartbeat_ms %u",
-                 c->heartbeat_timeout_ms, c->heartbeat_ms);
+        const ctl_key_set *k = ctl_config_key(c, "bus", "heartbeat_timeout_ms");
+        if (k == NULL || k->line == 0)
+            k = ctl_config_key(c, "bus", "heartbeat_ms");
+        snprintf(msg, msg_size, "%sheartbeat_timeout_ms %u must exceed heartbeat_ms %u",
+                 where(c, k, loc, sizeof loc), c->heartbeat_timeout_ms, c->heartbeat_ms);
         return -1;
     }
+    return 0;
+}
+
+/* ---- output files ------------------------------------------------------- */
+
+int ctl_out_resolve(const char *what, const char *path, char *final, size_t final_size,
+                    bool *direct, char *msg, size_t msg_size)
+{
+    struct stat st;
+    char dir[PATH_MAX], real[PATH_MAX];
+    *direct = false;
+    if (path[0] == '\0') {
+        snprintf(msg, msg_size, "%s: an empty file name", what);
+        return -1;
+    }
+    if (lstat(path, &st) == 0 && S_ISLNK(st.st_mode)) {
+        /* the file the link names is replaced, not the link */
+        if (realpath(path, real) == NULL) {
+            snprintf(msg, msg_size, "%s %s: a link that cannot be followed: %s", what, path,
+                     strerror(errno));
+            return -1;
+        }
+    } else {
+        const char *slash = strrchr(path, '/');
+        const char *base = slash != NULL ? slash + 1 : path;
+        if (base[0] == '\0' || strcmp(base, ".") == 0 || strcmp(base, "..") == 0) {
+            snprintf(msg, msg_size, "%s %s: names a directory, not a file", what, path);
+            return -1;
+        }
+        size_t n = slash == NULL ? 1 : slash == path ? 1 : (size_t)(slash - path);
+        if (n >= sizeof dir) {
+            snprintf(msg, msg_size, "%s %s: the name is too long", what, path);
+            return -1;
+        }
+        memcpy(dir, slash == NULL ? "." : path, n);
+        dir[n] = '\0';
+        if (realpath(dir, real) == NULL) {
+            snprintf(msg, msg_size, "%s %s: directory %s: %s", what, path, dir, strerror(errno));
+            return -1;
+        }
+        size_t rl = strlen(real);
+        if (rl + 1 + strlen(base) >= sizeof real) {
+            snprintf(msg, msg_size, "%s %s: the name is too long", what, path);
+            return -1;
+        }
+        snprintf(real + rl, sizeof real - rl, "%s%s", real[rl - 1] == '/' ? "" : "/", base);
+    }
+    if (strlen(real) >= final_size) {
+        snprintf(msg, msg_size, "%s %s: the name is too long", what, path);
+        return -1;
+    }
+    strcpy(final, real);
+    if (stat(final, &st) != 0) {
+        if (errno == ENOENT)
+            return 0;
+        snprintf(msg, msg_size, "%s %s: %s", what, path, strerror(errno));
+        return -1;
+    }
+    if (S_ISDIR(st.st_mode)) {
+        snprintf(msg, msg_size, "%s %s: is a directory", what, path);
+        return -1;
+    }
+    /* replaced by a rename, a file not writable would be overwritten anyway */
+    if (access(final, W_OK) != 0) {
+        snprintf(msg, msg_size, "%s %s: cannot be overwritten: %s", what, path, strerror(errno));
+        return -1;
+    }
+    *direct = !S_ISREG(st.st_mode);
+    return 0;
+}
+
+/* NAME.part-XXXXXX beside final, created with mode (0600 until chmod). */
+static int make_temp(const char *what, const char *path, const char *final, char *tmp,
+                     size_t tmp_size, char *msg, size_t msg_size)
+{
+    if ((size_t)snprintf(tmp, tmp_size, "%s.part-XXXXXX", final) >= tmp_size) {
+        snprintf(msg, msg_size, "%s %s: the name is too long", what, path);
+        return -1;
+    }
+    int fd = mkstemp(tmp);
+    if (fd < 0) {
+        int e = errno;
+        const char *slash = strrchr(final, '/');
+        snprintf(msg, msg_size, "%s %s: cannot create a file in %.*s: %s", what, path,
+                 (int)(slash != NULL && slash > final ? slash - final : 1), final, strerror(e));
+        tmp[0] = '\0';
+        return -1;
+    }
+    return fd;
+}
+
+int ctl_out_open(ctl_out *o, const char *what, const char *path, char *buf, size_t buf_size,
+                 char *msg, size_t msg_size)
+{
+    memset(o, 0, sizeof *o);
+    o->what = what;
+    o->path = path;
+    bool direct;
+    if (ctl_out_resolve(what, path, o->final, sizeof o->final, &direct, msg, msg_size) != 0)
+        return -1;
+    if (direct) {
+        o->f = fopen(o->final, "w");
+        if (o->f == NULL) {
+            snprintf(msg, msg_size, "%s %s: cannot open: %s", what, path, strerror(errno));
+            return -1;
+        }
+    } else {
+        int fd = make_temp(what, path, o->final, o->tmp, sizeof o->tmp, msg, msg_size);
+        if (fd < 0)
+            return -1;
+        /* the mode NAME has, or the one fopen() would have given it */
+        struct stat st;
+        mode_t mode;
+        if (stat(o->final, &st) == 0) {
+            mode = st.st_mode & 07777;
+        } else {
+            mode_t mask = umask(0);
+            umask(mask);
+            mode = 0666 & ~mask;
+        }
+        if (fchmod(fd, mode) != 0 || (o->f = fdopen(fd, "w")) == NULL) {
+            snprintf(msg, msg_size, "%s %s: cannot open %s: %s", what, path, o->tmp,
+                     strerror(errno));
+            close(fd);
+            unlink(o->tmp);
+            o->tmp[0] = '\0';
+            return -1;
+        }
+    }
+    if (buf != NULL)
+        setvbuf(o->f, buf, _IOFBF, buf_size);
+    return 0;
+}
+
+void ctl_out_printf(ctl_out *o, const char *fmt, ...)
+{
+    if (o->f == NULL || o->err != 0)
+        return;
+    va_list ap;
+    va_start(ap, fmt);
+    errno = 0;
+    int n = vfprintf(o->f, fmt, ap);
+    va_end(ap);
+    if (n < 0)
+        o->err = errno != 0 ? errno : EIO;
+}
+
+int ctl_out_flush(ctl_out *o)
+{
+    if (o->f != NULL && o->err == 0) {
+        errno = 0;
+        if (fflush(o->f) != 0)
+            o->err = errno != 0 ? errno : EIO;
+    }
+    return o->err != 0 ? -1 : 0;
+}
+
+void ctl_out_error(const ctl_out *o, char *msg, size_t msg_size)
+{
+    snprintf(msg, msg_size, "%s %s: write failed: %s", o->what, o->path, strerror(o->err));
+}
+
+int ctl_out_close(ctl_out *o, bool keep, char *msg, size_t msg_size)
+{
+    if (o->f == NULL)
+        return 0;
+    if (keep) {
+        ctl_out_flush(o);
+        errno = 0;
+        if (o->err == 0 && o->tmp[0] != '\0' && fsync(fileno(o->f)) != 0)
+            o->err = errno != 0 ? errno : EIO;
+    }
+    errno = 0;
+    if (fclose(o->f) != 0 && o->err == 0 && keep)
+        o->err = errno != 0 ? errno : EIO;
+    o->f = NULL;
+    int rc = 0;
+    if (!keep) {
+        if (o->tmp[0] != '\0')
+            unlink(o->tmp);
+    } else if (o->err != 0) {
+        ctl_out_error(o, msg, msg_size);
+        if (o->tmp[0] != '\0') {
+            size_t len = strlen(msg);
+            snprintf(msg + len, msg_size - len, "; %s is as it was, what was written is in %s",
+                     o->path, o->tmp);
+        }
+        rc = -1;
+    } else if (o->tmp[0] != '\0' && rename(o->tmp, o->final) != 0) {
+        snprintf(msg, msg_size, "%s %s: cannot rename %s to it: %s", o->what, o->path, o->tmp,
+                 strerror(errno));
+        rc = -1;
+    }
+    o->tmp[0] = '\0';
+    return rc;
+}
+
+int ctl_out_probe(const char *what, const char *path, char *msg, size_t msg_size)
+{
+    char final[PATH_MAX], tmp[PATH_MAX];
+    bool direct;
+    if (ctl_out_resolve(what, path, final, sizeof final, &direct, msg, msg_size) != 0)
+        return -1;
+    int fd = make_temp(what, path, final, tmp, sizeof tmp, msg, msg_size);
+    if (fd < 0)
+        return -1;
+    close(fd);
+    unlink(tmp);
     return 0;
 }

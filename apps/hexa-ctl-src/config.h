@@ -1,6 +1,8 @@
 /*
  * hexa-ctl settings: defaults, the INI file (apps/hexa-ctl.ini documents
- * every key) and the checks made before the bus is touched.
+ * every key), the command line (the same keys, parsed and range-checked by
+ * the same code) and the checks made before the bus is touched, including
+ * the output files (the CSV logs), which are prepared then too.
  */
 #ifndef HEXA_CTL_CONFIG_H
 #define HEXA_CTL_CONFIG_H
@@ -9,9 +11,11 @@
 #include "hexavis/outer.h"
 #include "hexavis/pose.h"
 
+#include <limits.h>
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 
 #define CTL_ARMS 6
 
@@ -39,6 +43,17 @@ typedef struct ctl_joint {
     float torque_limit_nm;   /* output clamp, motor N m */
     float integral_limit_nm; /* integral-term clamp, motor N m */
 } ctl_joint;
+
+/* A key as it was set: for the messages of the checks that span several
+ * keys (ctl_config_finish()), which name FILE:LINE of the key at fault. */
+typedef struct ctl_key_set {
+    char section[16];
+    char key[32];
+    char value[64];   /* as written ([geometry] values longer are refused) */
+    unsigned line;    /* in ctl_config.source; 0: the command line */
+} ctl_key_set;
+
+#define CTL_KEYS_MAX 128 /* more than the number of distinct keys there are */
 
 typedef struct ctl_config {
     /* [bus] */
@@ -92,6 +107,13 @@ typedef struct ctl_config {
     int32_t video_every;             /* every N-th measurement goes into the video */
     /* [geometry] */
     hx_kin_geometry geom;
+    /* Where the settings came from: the file ctl_config_load() read ("" for
+     * none) and every key set by it or by ctl_config_set(), in first-set
+     * order (a key set again keeps its place, with the new value and line). */
+    char source[CTL_PATH_MAX];
+    int n_keys;
+    ctl_key_set keys[CTL_KEYS_MAX];
+    unsigned joint_set[CTL_ARMS]; /* bit k: arm i's k-th [pid] key came from its [jointN] */
 } ctl_config;
 
 void ctl_config_default(ctl_config *c);
@@ -102,6 +124,19 @@ void ctl_config_default(ctl_config *c);
  */
 int ctl_config_load(ctl_config *c, const char *path, char *msg, size_t msg_size);
 
+/*
+ * Set one key as the INI file's "[section] key = value" would, with the
+ * same parsing and the same range: what the command line options do
+ * (--duration is [trajectory] duration_s).  Recorded as set on the command
+ * line.  On failure writes "key: reason" into msg and returns non-zero; the
+ * setting is then unchanged.
+ */
+int ctl_config_set(ctl_config *c, const char *section, const char *key, const char *value,
+                   char *msg, size_t msg_size);
+
+/* The record of a key set in the file or on the command line, or NULL. */
+const ctl_key_set *ctl_config_key(const ctl_config *c, const char *section, const char *key);
+
 /* "X,Y,Z,ALPHA,BETA,GAMMA" in mm and degrees. */
 int ctl_parse_pose(const char *s, hx_pose *out);
 int ctl_parse_mode(const char *s, ctl_mode *out);
@@ -110,7 +145,70 @@ int ctl_parse_control(const char *s, ctl_control *out);
 const char *ctl_control_str(ctl_control c);
 bool ctl_control_is_hybrid(ctl_control c);
 
-/* Geometry re-centred and checked, limits sane; msg says what is wrong. */
+/*
+ * Geometry re-centred and checked, limits sane; msg says what is wrong and,
+ * for keys set in the file, "FILE:LINE: " of the key at fault first (for an
+ * unusable [geometry], the key whose value alone makes it so).
+ */
 int ctl_config_finish(ctl_config *c, char *msg, size_t msg_size);
+
+/*
+ * An output file (a CSV log) that never leaves NAME half-written: it is
+ * written to a temporary NAME.part-XXXXXX beside NAME (links followed) and
+ * renamed over NAME by ctl_out_close(keep = true); with keep = false the
+ * temporary is removed and NAME is as it was.  A NAME that exists and is
+ * not a regular file (/dev/null, /dev/full, a FIFO) is written directly.
+ * Every write's result is kept: the first failure's errno stays in err and
+ * later writes are skipped.
+ */
+typedef struct ctl_out {
+    const char *what;       /* "--log": the option, for messages */
+    const char *path;       /* NAME as given */
+    char final[PATH_MAX];   /* NAME, links followed: what the temporary becomes */
+    char tmp[PATH_MAX];     /* the temporary; "" when NAME is written directly */
+    FILE *f;                /* NULL: not open */
+    int err;                /* errno of the first failed write, flush or close; 0 */
+} ctl_out;
+
+/*
+ * Where an output file named path would go: final is path with its
+ * directory (and path itself, when it is a link) resolved.  Fails, with
+ * "what path: reason" in msg, when the directory does not exist, path is a
+ * directory or a link to nothing, or it exists and cannot be written.
+ * *direct is true when path exists and is not a regular file.
+ */
+int ctl_out_resolve(const char *what, const char *path, char *final, size_t final_size,
+                    bool *direct, char *msg, size_t msg_size);
+
+/* Open o (see ctl_out): the temporary is created now, so that a directory
+ * that takes no file is reported before the bus is opened.  buf (may be
+ * NULL) becomes the stream's buffer.  Non-zero with msg on failure. */
+int ctl_out_open(ctl_out *o, const char *what, const char *path, char *buf, size_t buf_size,
+                 char *msg, size_t msg_size);
+
+/* fprintf to o; a failure is kept in o->err (see ctl_out). */
+#if defined(__GNUC__)
+__attribute__((format(printf, 2, 3)))
+#endif
+void ctl_out_printf(ctl_out *o, const char *fmt, ...);
+
+/* Push what is buffered to the file; non-zero (and o->err) on failure. */
+int ctl_out_flush(ctl_out *o);
+
+/* "--log NAME: write failed: REASON" of o->err. */
+void ctl_out_error(const ctl_out *o, char *msg, size_t msg_size);
+
+/*
+ * Finish o: with keep, flush, sync, close and rename the temporary over
+ * NAME; without, close and remove the temporary.  After a failed write
+ * (o->err) the temporary is not renamed but kept, with what it holds, and
+ * msg names it.  Returns 0, or non-zero with msg.  A closed or never
+ * opened o returns 0.
+ */
+int ctl_out_close(ctl_out *o, bool keep, char *msg, size_t msg_size);
+
+/* Can a file be created beside path (path resolved as by ctl_out_resolve)?
+ * Tried by creating and removing a temporary there. */
+int ctl_out_probe(const char *what, const char *path, char *msg, size_t msg_size);
 
 #endif

@@ -11,7 +11,15 @@
  * the encoder error instead.  Any fault (heartbeat, EMCY, drive fault, following error,
  * unreachable pose, bus-off, lost TPDOs) and SIGINT/SIGTERM quick-stop
  * every drive.  Exit: 0 done or stopped by a signal, 1 a fault, 2 usage or
- * configuration, 3 bring-up failed.
+ * configuration, 3 bring-up failed, 4 a log (or the video) could not be
+ * written.
+ *
+ * The logs never leave a file half-written or lost: each is written to a
+ * temporary beside its name (config.h, ctl_out) created before the bus is
+ * opened, and renamed over the name when the run ends, whatever ended it,
+ * once the control loop has started; a run that ends before that removes
+ * them (they would hold their header only) and leaves the names as they
+ * were.  A log that cannot be written stops the motion as a fault does.
  */
 #include "config.h"
 #include "sequencer.h"
@@ -48,7 +56,7 @@
 static const double RAD2DEG = 57.29577951308232;
 static const double TWO_PI = 6.283185307179586;
 
-enum { EXIT_DONE = 0, EXIT_FAULT = 1, EXIT_USAGE = 2, EXIT_BRINGUP = 3 };
+enum { EXIT_DONE = 0, EXIT_FAULT = 1, EXIT_USAGE = 2, EXIT_BRINGUP = 3, EXIT_OUTPUT = 4 };
 typedef enum phase { PH_ENABLE, PH_RUN, PH_STOP } phase;
 static const char *const PHASE_NAME[] = {"enable", "run", "stop"};
 
@@ -73,7 +81,7 @@ static hx_hb_node hb_nodes[N];
 static hx_sync sync_prod;
 
 static int fault_count;
-static char first_fault[256];
+static char first_fault[PATH_MAX + 100];
 static bool boot_phase = true;
 
 static uint64_t now_ns(void)
@@ -85,9 +93,12 @@ static uint64_t now_ns(void)
 
 static double t_rel(uint64_t t) { return t0_ns == 0 || t < t0_ns ? 0.0 : (double)(t - t0_ns) * 1e-9; }
 
+#if defined(__GNUC__)
+__attribute__((format(printf, 1, 2)))
+#endif
 static void fault(const char *fmt, ...)
 {
-    char msg[256];
+    char msg[PATH_MAX + 100];
     va_list ap;
     va_start(ap, fmt);
     vsnprintf(msg, sizeof msg, fmt, ap);
@@ -261,32 +272,81 @@ static int check_pose(const hx_pose *p, char *why, size_t size)
 
 /* ---- logs ------------------------------------------------------------------ */
 
-static void log_pose(FILE *f, const hx_pose *p)
+static ctl_out out_log, out_vlog;  /* --log, --vision-log */
+static ctl_vision *vision;
+static bool bus_open;
+
+static void log_pose(ctl_out *o, const hx_pose *p)
 {
-    fprintf(f, ",%.4f,%.4f,%.4f,%.5f,%.5f,%.5f", (double)p->x_mm, (double)p->y_mm,
-            (double)p->z_mm, p->alpha_rad * RAD2DEG, p->beta_rad * RAD2DEG, p->gamma_rad * RAD2DEG);
+    ctl_out_printf(o, ",%.4f,%.4f,%.4f,%.5f,%.5f,%.5f", (double)p->x_mm, (double)p->y_mm,
+                   (double)p->z_mm, p->alpha_rad * RAD2DEG, p->beta_rad * RAD2DEG,
+                   p->gamma_rad * RAD2DEG);
 }
 
-static void log_measurement(FILE *f, const ctl_vision_reply *r, bool used, const ctl_seq_update *up,
-                            double t_s)
+static void log_measurement(ctl_out *o, const ctl_vision_reply *r, bool used,
+                            const ctl_seq_update *up, double t_s)
 {
     /* the reason is free text: quoted, its quotes doubled (RFC 4180) */
-    fprintf(f, "%.6f,%llu,%d,%d,%s,\"", t_s,
-            (unsigned long long)(r->status == 0 ? r->grab_cycle : r->job.cycle), r->job.point,
-            r->job.iteration, r->status != 0 ? "failed" : used ? "ok" : "rejected");
-    for (const char *c = r->reason; *c; c++)
-        fputs(*c == '"' ? "\"\"" : (char[]){*c, 0}, f);
-    fputc('"', f);
-    log_pose(f, &r->job.desired);
-    log_pose(f, &r->raw);
-    log_pose(f, &r->measured);
-    log_pose(f, &up->reference_after);
+    char reason[2 * sizeof r->reason + 1];
+    size_t n = 0;
+    for (const char *c = r->reason; *c && n + 2 < sizeof reason; c++) {
+        if (*c == '"')
+            reason[n++] = '"';
+        reason[n++] = *c;
+    }
+    reason[n] = '\0';
+    ctl_out_printf(o, "%.6f,%llu,%d,%d,%s,\"%s\"", t_s,
+                   (unsigned long long)(r->status == 0 ? r->grab_cycle : r->job.cycle),
+                   r->job.point, r->job.iteration,
+                   r->status != 0 ? "failed" : used ? "ok" : "rejected", reason);
+    log_pose(o, &r->job.desired);
+    log_pose(o, &r->raw);
+    log_pose(o, &r->measured);
+    log_pose(o, &up->reference_after);
     if (used)
-        fprintf(f, ",%.4f,%.5f", (double)up->step.error_mm, up->step.error_rad * RAD2DEG);
+        ctl_out_printf(o, ",%.4f,%.5f", (double)up->step.error_mm, up->step.error_rad * RAD2DEG);
     else
-        fputs(",,", f);
-    fprintf(f, ",%.5g,%.5g,%d,%.3f,%.3f\n", (double)r->j_raw, (double)r->j_adj, r->accepted,
-            r->t_adjust_ms, r->t_total_ms);
+        ctl_out_printf(o, ",,");
+    ctl_out_printf(o, ",%.5g,%.5g,%d,%.3f,%.3f\n", (double)r->j_raw, (double)r->j_adj,
+                   r->accepted, r->t_adjust_ms, r->t_total_ms);
+}
+
+/*
+ * A log that can no longer be written ends the run with EXIT_OUTPUT (unless
+ * a fault came first): the record asked for is lost from here, so going on
+ * would move the robot for nothing.  While the drives run it is a fault,
+ * i.e. a quick stop (disabling operation mid-motion would drop the torque
+ * under the load); once they are stopping it is only reported.
+ */
+static void check_log(ctl_out *o, bool *reported, bool stopping, int *exit_code)
+{
+    if (o->err == 0 || *reported)
+        return;
+    *reported = true;
+    char m[PATH_MAX + 100];
+    ctl_out_error(o, m, sizeof m);
+    if (*exit_code == EXIT_DONE && fault_count == 0)
+        *exit_code = EXIT_OUTPUT;
+    if (stopping)
+        fprintf(stderr, "hexa-ctl: t=%.6f s: %s\n", t_rel(now_ns()), m);
+    else
+        fault("%s", m);
+}
+
+/* A run that ends before its control loop began keeps nothing: the logs
+ * (their headers only) are removed, the names stay as they were, and no
+ * video was started. */
+static int abandon(int code)
+{
+    char m[PATH_MAX + 100];
+    ctl_vision_stop(vision, m, sizeof m);
+    vision = NULL;
+    ctl_out_close(&out_log, false, m, sizeof m);
+    ctl_out_close(&out_vlog, false, m, sizeof m);
+    if (bus_open)
+        hx_can_close(bus);
+    bus_open = false;
+    return code;
 }
 
 /* ---- timing ---------------------------------------------------------------- */
@@ -324,19 +384,25 @@ static void usage(FILE *f)
           "vision outer loop corrects from the cameras' x_c (hybrid modes).  Faults,\n"
           "SIGINT and SIGTERM quick-stop every drive.\n"
           "  -c, --config FILE     INI settings (apps/hexa-ctl.ini documents every key)\n"
-          "  -i, --iface IFACE     CAN interface (default vcan0)\n"
-          "      --control C       pid | double-pid | hybrid-bfo | hybrid-rigid\n"
-          "                        (default pid)\n"
-          "      --trajectory T    hold | p2p | sweep | helix (default p2p); sweep is\n"
-          "                        the paper's 60 validation positions\n"
-          "      --target POSE     p2p target X,Y,Z,ALPHA,BETA,GAMMA in mm and degrees\n"
-          "                        (default the home pose 0,0,220,0,0,0)\n"
-          "      --duration S      p2p / approach duration, s (default 2)\n"
-          "      --settle S        hold time after the motion, s (default 1)\n"
+          "Each option below sets the key named, with its parsing and range, over FILE:\n"
+          "  -i, --iface IFACE     [bus] iface: CAN interface (default vcan0)\n"
+          "      --control C       [control] mode: pid | double-pid | hybrid-bfo |\n"
+          "                        hybrid-rigid (default pid)\n"
+          "      --trajectory T    [trajectory] mode: hold | p2p | sweep | helix (default\n"
+          "                        p2p); sweep is the paper's 60 validation positions\n"
+          "      --target POSE     [trajectory] target: p2p target X,Y,Z,ALPHA,BETA,GAMMA\n"
+          "                        in mm and degrees (default the home pose 0,0,220,0,0,0)\n"
+          "      --duration S      [trajectory] duration_s: p2p / approach duration,\n"
+          "                        0.001..3600 s (default 2)\n"
+          "      --settle S        [trajectory] settle_s: hold time after the motion,\n"
+          "                        0..3600 s (default 1)\n"
           "      --calib FILE      [vision] calib: stereo calibration YAML (hx-calib)\n"
           "      --vision-config FILE  [vision] config: pipeline INI (hx-pose --config)\n"
           "      --video FILE      [vision] video: the left camera with the detected\n"
           "                        markers, MJPG .avi, one frame per measurement\n"
+          "                        In the hybrid modes these three are read (or, for the\n"
+          "                        video, its directory tried) before the camera is\n"
+          "                        opened and the bus is touched: a wrong one is exit 2.\n"
           "      --log FILE        CSV, one row per cycle: time, phase, x_d, x_r, the\n"
           "                        joint angles IK(x_d), theta_r and theta (deg),\n"
           "                        torques (N m), timing (us), the sequencer's\n"
@@ -345,12 +411,25 @@ static void usage(FILE *f)
           "      --vision-log FILE CSV, one row per measurement: x_d, x_c before and\n"
           "                        after adjustment, x_r after the update, J, timing\n"
           "  -h, --help            this text\n"
+          "Logs: each is written to FILE.part-XXXXXX beside FILE (created, with its\n"
+          "header, before the bus is opened: a directory that is missing or takes no\n"
+          "file is exit 2) and renamed over FILE when the run ends, however it ends\n"
+          "(done, signal or fault: a fault's log is kept), once the control loop has\n"
+          "started.  A run that ends before that (bus, boot, a setting) removes it and\n"
+          "leaves FILE as it was.  A write that fails (a full disk) is reported with\n"
+          "the file and the reason, stops the motion as a fault does (quick stop) and\n"
+          "ends the run with exit 4; FILE is then left as it was and what was written\n"
+          "stays in FILE.part-XXXXXX.  A FILE that is not a regular file (/dev/null, a\n"
+          "FIFO) is written directly.  The video is likewise finished under its name\n"
+          "at the end of the run only (it is started once the drives are up).\n"
           "Exit status: 0 trajectory done, or stopped by SIGINT/SIGTERM after a\n"
           "quick stop; 1 a fault (heartbeat lost, EMCY, drive fault, following error,\n"
           "unreachable pose, bus-off, TPDOs lost) after a quick stop; 2 usage or\n"
-          "configuration error (FILE:LINE: reason); 3 bring-up failed (bus, boot,\n"
-          "enable).  A camera that fails or a measurement that is rejected leaves the\n"
-          "loop PID-only for that target; they are counted and reported, not faults.\n",
+          "configuration error (FILE:LINE: reason, or the option); 3 bring-up failed\n"
+          "(bus, boot, enable); 4 a log or the video could not be written (after a\n"
+          "quick stop if the drives were moving).  The first cause decides.  A camera\n"
+          "that fails or a measurement that is rejected leaves the loop PID-only for\n"
+          "that target; they are counted and reported, not faults.\n",
           f);
 }
 
@@ -392,64 +471,32 @@ int main(int argc, char **argv)
         fprintf(stderr, "hexa-ctl: unexpected argument '%s'\n", argv[optind]);
         return EXIT_USAGE;
     }
-    char msg[400];
+    char msg[PATH_MAX + 400];
     if (config_path != NULL && ctl_config_load(&cfg, config_path, msg, sizeof msg) != 0) {
         fprintf(stderr, "%s\n", msg);
         return EXIT_USAGE;
     }
-    if (iface != NULL) {
-        if (strlen(iface) == 0 || strlen(iface) > 15) {
-            fprintf(stderr, "hexa-ctl: --iface: '%s' must be 1..15 characters\n", iface);
+    /* The options are keys of the file: the same parsing, the same ranges. */
+    const struct { const char *opt, *arg, *section, *key; } sets[] = {
+        {"--iface", iface, "bus", "iface"},
+        {"--control", control, "control", "mode"},
+        {"--trajectory", mode, "trajectory", "mode"},
+        {"--target", target, "trajectory", "target"},
+        {"--duration", duration, "trajectory", "duration_s"},
+        {"--settle", settle, "trajectory", "settle_s"},
+        {"--calib", calib, "vision", "calib"},
+        {"--vision-config", vconfig, "vision", "config"},
+        {"--video", video, "vision", "video"},
+    };
+    for (size_t k = 0; k < sizeof sets / sizeof sets[0]; k++) {
+        if (sets[k].arg != NULL &&
+            ctl_config_set(&cfg, sets[k].section, sets[k].key, sets[k].arg, msg, sizeof msg) != 0) {
+            fprintf(stderr, "hexa-ctl: %s: %s\n", sets[k].opt, msg);
             return EXIT_USAGE;
         }
-        strcpy(cfg.iface, iface);
-    }
-    if (mode != NULL && ctl_parse_mode(mode, &cfg.mode) != 0) {
-        fprintf(stderr, "hexa-ctl: --trajectory: '%s' is not hold, p2p, sweep or helix\n", mode);
-        return EXIT_USAGE;
-    }
-    if (control != NULL && ctl_parse_control(control, &cfg.control) != 0) {
-        fprintf(stderr,
-                "hexa-ctl: --control: '%s' is not pid, double-pid, hybrid-bfo or hybrid-rigid\n",
-                control);
-        return EXIT_USAGE;
-    }
-    const struct { const char *arg; char *dst; } paths[] = {
-        {calib, cfg.calib_path}, {vconfig, cfg.vision_config_path}, {video, cfg.video_path}};
-    for (size_t k = 0; k < sizeof paths / sizeof paths[0]; k++) {
-        if (paths[k].arg == NULL)
-            continue;
-        if (strlen(paths[k].arg) >= CTL_PATH_MAX) {
-            fprintf(stderr, "hexa-ctl: '%s' is longer than %d characters\n", paths[k].arg,
-                    CTL_PATH_MAX - 1);
-            return EXIT_USAGE;
-        }
-        strcpy(paths[k].dst, paths[k].arg);
-    }
-    if (target != NULL) {
-        if (ctl_parse_pose(target, &cfg.target) != 0) {
-            fprintf(stderr, "hexa-ctl: --target: '%s' is not X,Y,Z,ALPHA,BETA,GAMMA\n", target);
-            return EXIT_USAGE;
-        }
-        cfg.target_line = 0;
-    }
-    float fv;
-    if (duration != NULL) {
-        if (hx_ini_parse_float(duration, &fv) != HX_OK || !(fv > 0.0f)) {
-            fprintf(stderr, "hexa-ctl: --duration: '%s' is not a positive number\n", duration);
-            return EXIT_USAGE;
-        }
-        cfg.duration_s = fv;
-    }
-    if (settle != NULL) {
-        if (hx_ini_parse_float(settle, &fv) != HX_OK || !(fv >= 0.0f)) {
-            fprintf(stderr, "hexa-ctl: --settle: '%s' is not a number >= 0\n", settle);
-            return EXIT_USAGE;
-        }
-        cfg.settle_s = fv;
     }
     if (ctl_config_finish(&cfg, msg, sizeof msg) != 0) {
-        fprintf(stderr, "hexa-ctl: %s%s%s\n", config_path ? config_path : "", config_path ? ": " : "", msg);
+        fprintf(stderr, "hexa-ctl: %s\n", msg);
         return EXIT_USAGE;
     }
     /* Every pose the trajectory aims at must be reachable before the bus is touched. */
@@ -473,52 +520,10 @@ int main(int argc, char **argv)
                     why);
         return EXIT_USAGE;
     }
-
-    FILE *log = NULL;
-    if (log_path != NULL) {
-        log = fopen(log_path, "w");
-        if (log == NULL) {
-            fprintf(stderr, "hexa-ctl: %s: cannot create the log\n", log_path);
-            return EXIT_USAGE;
-        }
-        static char logbuf[1 << 20];
-        setvbuf(log, logbuf, _IOFBF, sizeof logbuf);
-        fprintf(log, "t_s,cycle,phase,control,point,xd_mm,yd_mm,zd_mm,ad_deg,bd_deg,gd_deg,"
-                     "xr_mm,yr_mm,zr_mm,ar_deg,br_deg,gr_deg");
-        for (int i = 1; i <= N; i++) fprintf(log, ",des%d_deg", i);
-        for (int i = 1; i <= N; i++) fprintf(log, ",ref%d_deg", i);
-        for (int i = 1; i <= N; i++) fprintf(log, ",act%d_deg", i);
-        for (int i = 1; i <= N; i++) fprintf(log, ",tau%d_nm", i);
-        for (int i = 1; i <= N; i++) fprintf(log, ",tau_act%d_nm", i);
-        fprintf(log, ",tpdos,period_us,wake_late_us,sync_to_rpdo_us,seq\n");
-    }
-    FILE *vlog = NULL;
-    if (vlog_path != NULL) {
-        vlog = fopen(vlog_path, "w");
-        if (vlog == NULL) {
-            fprintf(stderr, "hexa-ctl: %s: cannot create the vision log\n", vlog_path);
-            if (log) fclose(log);
-            return EXIT_USAGE;
-        }
-        fprintf(vlog, "t_s,cycle,point,iteration,status,reason,xd_mm,yd_mm,zd_mm,ad_deg,bd_deg,"
-                      "gd_deg,raw_x_mm,raw_y_mm,raw_z_mm,raw_a_deg,raw_b_deg,raw_g_deg,x_mm,y_mm,"
-                      "z_mm,a_deg,b_deg,g_deg,xr_mm,yr_mm,zr_mm,ar_deg,br_deg,gr_deg,err_mm,"
-                      "err_deg,j_raw,j_adj,accepted,t_adjust_ms,t_total_ms\n");
-    }
-    ctl_vision *vision = NULL;
     const bool hybrid = ctl_control_is_hybrid(cfg.control);
-    if (hybrid) {
-        int vrc = ctl_vision_start(&cfg, &vision, msg, sizeof msg);
-        if (vrc == CTL_VISION_ECONFIG) {
-            fprintf(stderr, "hexa-ctl: %s\n", msg);
-            if (log) fclose(log);
-            if (vlog) fclose(vlog);
-            return EXIT_USAGE;
-        }
-        if (vrc != 0)
-            fprintf(stderr, "hexa-ctl: %s: no vision, every target PID-only (counted)\n", msg);
-    }
 
+    /* From here a signal only ends the run (checked by the bring-up and the
+     * loop), so that the temporaries are always removed or renamed. */
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
@@ -526,20 +531,87 @@ int main(int argc, char **argv)
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGTERM, &sa, NULL);
 
+    /* The outputs, before anything else touches the outside: two of them
+     * naming one file would leave only one. */
+    {
+        char finals[3][PATH_MAX];
+        const char *names[3] = {"--log", "--vision-log", "[vision] video"};
+        const char *given[3] = {log_path, vlog_path, hybrid && cfg.video_path[0] ? cfg.video_path : NULL};
+        for (int k = 0; k < 3; k++) {
+            bool direct;
+            if (given[k] == NULL)
+                continue;
+            if (ctl_out_resolve(names[k], given[k], finals[k], sizeof finals[k], &direct, msg,
+                                sizeof msg) != 0) {
+                fprintf(stderr, "hexa-ctl: %s\n", msg);
+                return EXIT_USAGE;
+            }
+            for (int j = 0; j < k; j++)
+                if (given[j] != NULL && !direct && strcmp(finals[j], finals[k]) == 0) {
+                    fprintf(stderr, "hexa-ctl: %s and %s both name %s\n", names[j], names[k],
+                            finals[k]);
+                    return EXIT_USAGE;
+                }
+        }
+    }
+    if (log_path != NULL) {
+        static char logbuf[1 << 20];
+        if (ctl_out_open(&out_log, "--log", log_path, logbuf, sizeof logbuf, msg, sizeof msg) != 0) {
+            fprintf(stderr, "hexa-ctl: %s\n", msg);
+            return abandon(EXIT_USAGE);
+        }
+        ctl_out *o = &out_log;
+        ctl_out_printf(o, "t_s,cycle,phase,control,point,xd_mm,yd_mm,zd_mm,ad_deg,bd_deg,gd_deg,"
+                          "xr_mm,yr_mm,zr_mm,ar_deg,br_deg,gr_deg");
+        for (int i = 1; i <= N; i++) ctl_out_printf(o, ",des%d_deg", i);
+        for (int i = 1; i <= N; i++) ctl_out_printf(o, ",ref%d_deg", i);
+        for (int i = 1; i <= N; i++) ctl_out_printf(o, ",act%d_deg", i);
+        for (int i = 1; i <= N; i++) ctl_out_printf(o, ",tau%d_nm", i);
+        for (int i = 1; i <= N; i++) ctl_out_printf(o, ",tau_act%d_nm", i);
+        ctl_out_printf(o, ",tpdos,period_us,wake_late_us,sync_to_rpdo_us,seq\n");
+    }
+    if (vlog_path != NULL) {
+        if (ctl_out_open(&out_vlog, "--vision-log", vlog_path, NULL, 0, msg, sizeof msg) != 0) {
+            fprintf(stderr, "hexa-ctl: %s\n", msg);
+            return abandon(EXIT_USAGE);
+        }
+        ctl_out_printf(&out_vlog,
+                       "t_s,cycle,point,iteration,status,reason,xd_mm,yd_mm,zd_mm,ad_deg,bd_deg,"
+                       "gd_deg,raw_x_mm,raw_y_mm,raw_z_mm,raw_a_deg,raw_b_deg,raw_g_deg,x_mm,y_mm,"
+                       "z_mm,a_deg,b_deg,g_deg,xr_mm,yr_mm,zr_mm,ar_deg,br_deg,gr_deg,err_mm,"
+                       "err_deg,j_raw,j_adj,accepted,t_adjust_ms,t_total_ms\n");
+    }
+    /* The headers go out now: a file that takes no write is found before the bus. */
+    ctl_out *outs[] = {&out_log, &out_vlog};
+    for (int k = 0; k < 2; k++)
+        if (ctl_out_flush(outs[k]) != 0) {
+            ctl_out_error(outs[k], msg, sizeof msg);
+            fprintf(stderr, "hexa-ctl: %s\n", msg);
+            return abandon(EXIT_USAGE);
+        }
+    if (hybrid) {
+        int vrc = ctl_vision_start(&cfg, &vision, msg, sizeof msg);
+        if (vrc == CTL_VISION_ECONFIG) {
+            fprintf(stderr, "hexa-ctl: %s\n", msg);
+            return abandon(EXIT_USAGE);
+        }
+        if (vrc != 0)
+            fprintf(stderr, "hexa-ctl: %s: no vision, every target PID-only (counted)\n", msg);
+    }
+
     clk = hx_clock_posix();
     hx_can_socketcan_init(&sc, NULL);
     int err = hx_can_open(bus, cfg.iface);
     if (err != 0) {
         fprintf(stderr, "hexa-ctl: %s\n", hx_can_socketcan_strerror(err, cfg.iface, msg, sizeof msg));
-        return EXIT_BRINGUP;
+        return abandon(EXIT_BRINGUP);
     }
+    bus_open = true;
 
     /* ---- bring-up ---- */
     if (boot_all() != 0) {
         fprintf(stderr, "hexa-ctl: bring-up failed%s\n", got_signal ? " (signal)" : "");
-        hx_can_close(bus);
-        if (log) fclose(log);
-        return got_signal ? EXIT_DONE : EXIT_BRINGUP;
+        return abandon(got_signal ? EXIT_DONE : EXIT_BRINGUP);
     }
     boot_phase = false;
     hx_402_config c402 = hx_402_default_config();
@@ -555,7 +627,7 @@ int main(int argc, char **argv)
         rc.deadline_us = cfg.pdo_deadline_us;
         if (hx_pdo_rx_init(&tpdo[i], &rc) != HX_OK) {
             fprintf(stderr, "hexa-ctl: node %u: TPDO1 monitor set-up failed\n", cfg.nodes[i]);
-            return EXIT_BRINGUP;
+            return abandon(EXIT_BRINGUP);
         }
         hx_pid_config pc = hx_pid_default_config();
         const ctl_joint *j = &cfg.joint[i];
@@ -570,7 +642,7 @@ int main(int argc, char **argv)
         pc.integral_max = j->integral_limit_nm;
         if ((err = hx_pid_init(&pid[i], &pc)) != HX_OK) {
             fprintf(stderr, "hexa-ctl: joint %d: PID settings rejected: %s\n", i + 1, hx_status_str(err));
-            return EXIT_USAGE;
+            return abandon(EXIT_USAGE);
         }
         hx_pid_config dc = hx_pid_default_config();
         dc.kp = 0.0f;
@@ -581,7 +653,7 @@ int main(int argc, char **argv)
         dc.output_min = dc.integral_min = -dc.output_max;
         if ((err = hx_pid_init(&dloop[i], &dc)) != HX_OK) {
             fprintf(stderr, "hexa-ctl: [double_loop] settings rejected: %s\n", hx_status_str(err));
-            return EXIT_USAGE;
+            return abandon(EXIT_USAGE);
         }
         hbn[i] = (hx_hb_node_config){cfg.nodes[i], cfg.heartbeat_timeout_ms};
     }
@@ -589,13 +661,25 @@ int main(int argc, char **argv)
     hbc.never_seen_timeout_ms = 1000u + 2u * cfg.heartbeat_ms;
     if (hx_hb_consumer_init(&hb, &hbc, hbn, hb_nodes, N) != HX_OK) {
         fprintf(stderr, "hexa-ctl: heartbeat consumer set-up failed\n");
-        return EXIT_BRINGUP;
+        return abandon(EXIT_BRINGUP);
     }
     hx_sync_config syc = hx_sync_default_config();
     uint64_t period_ns = (uint64_t)llround(1e9 / (double)cfg.rate_hz);
     syc.period_us = (uint32_t)(period_ns / 1000u);
     period_ns = (uint64_t)syc.period_us * 1000u;
     hx_sync_init(&sync_prod, &syc);
+    if (vision != NULL) {
+        int vrc = ctl_vision_begin(vision, msg, sizeof msg);
+        if (vrc == CTL_VISION_ECONFIG) {
+            fprintf(stderr, "hexa-ctl: %s\n", msg);
+            return abandon(EXIT_USAGE);
+        }
+        if (vrc != 0) {
+            fprintf(stderr, "hexa-ctl: %s: no vision, every target PID-only (counted)\n", msg);
+            ctl_vision_stop(vision, msg, sizeof msg);
+            vision = NULL;
+        }
+    }
 
     uint64_t first = now_ns() + 2 * period_ns;
     t0_ns = first;
@@ -622,6 +706,7 @@ int main(int argc, char **argv)
     uint64_t cycle = 0, late_rpdo = 0;
     stat_acc st_period = {0}, st_wake = {0}, st_cycle = {0};
     int exit_code = EXIT_DONE;
+    bool log_reported = false, vlog_reported = false;
     bool normal_end = false, stop_requested = false;
     const char *stop_reason = NULL;
     float fe_limit = (float)(cfg.following_error_deg / RAD2DEG);
@@ -765,8 +850,10 @@ int main(int argc, char **argv)
                 ctl_seq_measured(&seq, t_run, ok, &vr.job.desired, &vr.measured, &up);
                 n_converged += ok && up.step.converged;
                 n_exhausted += ok && up.step.exhausted;
-                if (vlog)
-                    log_measurement(vlog, &vr, ok, &up, t_rel(sync_ns));
+                if (out_vlog.f != NULL) {
+                    log_measurement(&out_vlog, &vr, ok, &up, t_rel(sync_ns));
+                    check_log(&out_vlog, &vlog_reported, ph == PH_STOP, &exit_code);
+                }
             } else if (vision != NULL && ctl_vision_busy(vision) && seq.state == CTL_SEQ_WAIT &&
                        now - vision_sent_ns > (uint64_t)cfg.vision_timeout_ms * 1000000u) {
                 n_meas_timeout++;
@@ -806,7 +893,7 @@ int main(int argc, char **argv)
                 memcpy(theta_ref, th, sizeof th);
             }
             /* IK(x_d) is only logged, so it is only computed for the log. */
-            if (log != NULL && hx_kin_inverse(&cfg.geom, &so.desired, th, NULL) == HX_OK)
+            if (out_log.f != NULL && hx_kin_inverse(&cfg.geom, &so.desired, th, NULL) == HX_OK)
                 memcpy(theta_des, th, sizeof th);
             if (cfg.control == CTL_CONTROL_DOUBLE_PID)
                 for (int i = 0; i < N; i++) {
@@ -866,19 +953,21 @@ int main(int argc, char **argv)
         if (end > sync_ns + period_ns)
             late_rpdo++;
 
-        if (log) {
-            fprintf(log, "%.6f,%llu,%s,%s,%d", t_rel(sync_ns), (unsigned long long)cycle,
-                    PHASE_NAME[ph], ctl_control_str(cfg.control), so.point);
-            log_pose(log, &so.desired);
-            log_pose(log, &so.reference);
-            for (int i = 0; i < N; i++) fprintf(log, ",%.5f", theta_des[i] * RAD2DEG);
-            for (int i = 0; i < N; i++) fprintf(log, ",%.5f", theta_ref[i] * RAD2DEG);
-            for (int i = 0; i < N; i++) fprintf(log, ",%.5f", theta[i] * RAD2DEG);
-            for (int i = 0; i < N; i++) fprintf(log, ",%.5f", (double)tau[i]);
+        if (out_log.f != NULL) {
+            ctl_out *o = &out_log;
+            ctl_out_printf(o, "%.6f,%llu,%s,%s,%d", t_rel(sync_ns), (unsigned long long)cycle,
+                           PHASE_NAME[ph], ctl_control_str(cfg.control), so.point);
+            log_pose(o, &so.desired);
+            log_pose(o, &so.reference);
+            for (int i = 0; i < N; i++) ctl_out_printf(o, ",%.5f", theta_des[i] * RAD2DEG);
+            for (int i = 0; i < N; i++) ctl_out_printf(o, ",%.5f", theta_ref[i] * RAD2DEG);
+            for (int i = 0; i < N; i++) ctl_out_printf(o, ",%.5f", theta[i] * RAD2DEG);
+            for (int i = 0; i < N; i++) ctl_out_printf(o, ",%.5f", (double)tau[i]);
             for (int i = 0; i < N; i++)
-                fprintf(log, ",%.5f", tq_act_pm[i] * 1e-3 * (double)cfg.rated_torque_nm);
-            fprintf(log, ",%d,%.1f,%.1f,%.1f,%s\n", n_tpdo, period_us, wake_late_us, cyc_us,
-                    ph == PH_RUN ? ctl_seq_state_str(seq.state) : "-");
+                ctl_out_printf(o, ",%.5f", tq_act_pm[i] * 1e-3 * (double)cfg.rated_torque_nm);
+            ctl_out_printf(o, ",%d,%.1f,%.1f,%.1f,%s\n", n_tpdo, period_us, wake_late_us, cyc_us,
+                           ph == PH_RUN ? ctl_seq_state_str(seq.state) : "-");
+            check_log(o, &log_reported, ph == PH_STOP, &exit_code);
         }
         cycle++;
 
@@ -968,22 +1057,34 @@ int main(int argc, char **argv)
                 n_exhausted, (double)seq.outer.offset.x_mm, (double)seq.outer.offset.y_mm,
                 (double)seq.outer.offset.z_mm, seq.outer.offset.alpha_rad * RAD2DEG,
                 seq.outer.offset.beta_rad * RAD2DEG, seq.outer.offset.gamma_rad * RAD2DEG);
-    ctl_vision_stop(vision);
-    if (log) {
-        fflush(log);
-        fclose(log);
+    /* The run began: whatever ended it, what was written is kept under its name. */
+    bool out_failed = false;
+    if (ctl_vision_stop(vision, msg, sizeof msg) != 0) {
+        fprintf(stderr, "hexa-ctl: %s\n", msg);
+        out_failed = true;
     }
-    if (vlog)
-        fclose(vlog);
+    vision = NULL;
+    for (int k = 0; k < 2; k++)
+        if (ctl_out_close(outs[k], true, msg, sizeof msg) != 0) {
+            fprintf(stderr, "hexa-ctl: %s\n", msg);
+            out_failed = true;
+        }
     hx_can_close(bus);
+    bus_open = false;
+    if (out_failed && exit_code == EXIT_DONE && fault_count == 0)
+        exit_code = EXIT_OUTPUT;
+    const char *end_how = normal_end ? "trajectory done, operation disabled"
+                                     : "stopped by signal after a quick stop";
     if (fault_count > 0) {
         if (exit_code == EXIT_DONE)
             exit_code = EXIT_FAULT;
         fprintf(stderr, "hexa-ctl: t=%.6f s: stopped on a fault: %s (exit %d)\n", t_rel(now_ns()),
                 first_fault, exit_code);
+    } else if (exit_code == EXIT_OUTPUT) {
+        fprintf(stderr, "hexa-ctl: t=%.6f s: %s, but an output file could not be written (exit %d)\n",
+                t_rel(now_ns()), end_how, exit_code);
     } else {
-        fprintf(stderr, "hexa-ctl: t=%.6f s: %s (exit 0)\n", t_rel(now_ns()),
-                normal_end ? "trajectory done, operation disabled" : "stopped by signal after a quick stop");
+        fprintf(stderr, "hexa-ctl: t=%.6f s: %s (exit 0)\n", t_rel(now_ns()), end_how);
     }
     return exit_code;
 }

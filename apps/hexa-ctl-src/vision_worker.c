@@ -30,6 +30,9 @@ struct ctl_vision {
     hx_vision_calib calib;
     hx_vision *pipe;
     hx_video *video;
+    char video_path[CTL_PATH_MAX];     /* "" = none; opened by ctl_vision_begin() */
+    hx_camera_format fmt;
+    bool thread_started;
     int video_every;
     const char *control_name;
     uint64_t measurements;
@@ -155,15 +158,20 @@ static int open_camera(ctl_vision *v, const ctl_config *cfg, char *msg, size_t m
     return 0;
 }
 
-static int make_pipeline(ctl_vision *v, const ctl_config *cfg, uint32_t w, uint32_t h, char *msg,
-                         size_t msg_size)
+/* The pipeline settings and the calibration, read and checked before the
+ * camera is opened, so that a wrong file is an error whether or not a
+ * camera is there.  The image size of the calibration is checked against
+ * the camera's afterwards. */
+static int make_pipeline(ctl_vision *v, const ctl_config *cfg, char *msg, size_t msg_size)
 {
     hx_vision_config vc = hx_vision_default_config();
     if (cfg->vision_config_path[0] != '\0') {
         char *text;
         size_t len;
-        if (hx_host_read_file(cfg->vision_config_path, 0, &text, &len) != 0) {
-            snprintf(msg, msg_size, "[vision] config: cannot read %s", cfg->vision_config_path);
+        int rd = hx_host_read_file(cfg->vision_config_path, 0, &text, &len);
+        if (rd != 0) {
+            snprintf(msg, msg_size, "[vision] config: cannot read %s: %s", cfg->vision_config_path,
+                     strerror(-rd));
             return -1;
         }
         int rc = hx_vision_config_load(&vc, text, len, cfg->vision_config_path, msg, msg_size);
@@ -178,19 +186,30 @@ static int make_pipeline(ctl_vision *v, const ctl_config *cfg, uint32_t w, uint3
             snprintf(msg, msg_size, "[vision] calib: %s", err);
             return -1;
         }
-        if ((uint32_t)v->calib.image_width != w || (uint32_t)v->calib.image_height != h) {
-            snprintf(msg, msg_size, "[vision] calib: %s is for %dx%d images, the camera gives %ux%u",
-                     cfg->calib_path, v->calib.image_width, v->calib.image_height, w, h);
-            return -1;
-        }
         vc.calib = &v->calib;
     }
     int rc = hx_vision_create(&vc, &v->pipe);
     if (rc != HX_OK) {
-        snprintf(msg, msg_size, "[vision] pipeline settings rejected: %s", hx_status_str(rc));
+        snprintf(msg, msg_size, "[vision] pipeline settings%s%s rejected: %s",
+                 cfg->vision_config_path[0] ? " of " : "", cfg->vision_config_path,
+                 hx_status_str(rc));
         return -1;
     }
     return 0;
+}
+
+/* The video is opened by ctl_vision_begin(); here only its name and its
+ * directory are checked (video.h: PATH ends in ".avi" after a name). */
+static int check_video(const char *path, char *msg, size_t msg_size)
+{
+    const char *slash = strrchr(path, '/');
+    const char *base = slash != NULL ? slash + 1 : path;
+    size_t n = strlen(base);
+    if (n <= 4 || strcmp(base + n - 4, ".avi") != 0) {
+        snprintf(msg, msg_size, "[vision] video %s: the name must end in .avi", path);
+        return -1;
+    }
+    return ctl_out_probe("[vision] video", path, msg, msg_size);
 }
 
 int ctl_vision_start(const ctl_config *cfg, ctl_vision **out, char *msg, size_t msg_size)
@@ -202,42 +221,61 @@ int ctl_vision_start(const ctl_config *cfg, ctl_vision **out, char *msg, size_t 
     }
     v->control_name = ctl_control_str(cfg->control);
     v->video_every = cfg->video_every;
+    snprintf(v->video_path, sizeof v->video_path, "%s", cfg->video_path);
     /* Rendering and detection stay on the worker thread: OpenCV's pool on
      * every core would take them from the control loop and the drives. */
     hx_vision_set_threads(1);
-    int status = CTL_VISION_ECAMERA;
-    hx_camera_format fmt;
+    int status = CTL_VISION_ECONFIG;
     int rc;
+    if (make_pipeline(v, cfg, msg, msg_size) != 0)
+        goto fail;
+    if (v->video_path[0] != '\0' && check_video(v->video_path, msg, msg_size) != 0)
+        goto fail;
+    status = CTL_VISION_ECAMERA;
     if (open_camera(v, cfg, msg, msg_size) != 0)
         goto fail;
-    if ((rc = hx_camera_get_format(v->cam, &fmt)) != 0) {
+    if ((rc = hx_camera_get_format(v->cam, &v->fmt)) != 0) {
         snprintf(msg, msg_size, "[vision] camera: no format: %s", strerror(-rc));
         goto fail;
     }
     status = CTL_VISION_ECONFIG;
-    if (make_pipeline(v, cfg, fmt.width_px, fmt.height_px, msg, msg_size) != 0)
-        goto fail;
-    if (cfg->video_path[0] != '\0' &&
-        (rc = hx_video_open(cfg->video_path, fmt.width_px, fmt.height_px, 10.0, &v->video)) != 0) {
-        snprintf(msg, msg_size, "[vision] video: cannot write %s (%s)", cfg->video_path,
-                 hx_video_status_str(rc));
-        goto fail;
-    }
-    status = CTL_VISION_ECAMERA;
-    if (pthread_mutex_init(&v->lock, NULL) != 0 || pthread_cond_init(&v->wake, NULL) != 0 ||
-        pthread_create(&v->thread, NULL, worker, v) != 0) {
-        snprintf(msg, msg_size, "vision: cannot start the thread");
+    if (cfg->calib_path[0] != '\0' && ((uint32_t)v->calib.image_width != v->fmt.width_px ||
+                                       (uint32_t)v->calib.image_height != v->fmt.height_px)) {
+        snprintf(msg, msg_size, "[vision] calib: %s is for %dx%d images, the camera gives %ux%u",
+                 cfg->calib_path, v->calib.image_width, v->calib.image_height,
+                 (unsigned)v->fmt.width_px, (unsigned)v->fmt.height_px);
         goto fail;
     }
     *out = v;
     return 0;
 fail:
-    if (v->video != NULL)
-        hx_video_close(v->video);
     hx_vision_destroy(v->pipe);
-    hx_camera_close(v->cam);
+    if (v->cam != NULL)
+        hx_camera_close(v->cam);
     free(v);
     return status;
+}
+
+int ctl_vision_begin(ctl_vision *v, char *msg, size_t msg_size)
+{
+    if (pthread_mutex_init(&v->lock, NULL) != 0 || pthread_cond_init(&v->wake, NULL) != 0 ||
+        pthread_create(&v->thread, NULL, worker, v) != 0) {
+        snprintf(msg, msg_size, "vision: cannot start the thread");
+        return CTL_VISION_ECAMERA;
+    }
+    v->thread_started = true;
+    /* The video last, so that no failure above leaves one to finish.  The
+     * worker reads v->video only for a job, and a job is handed over under
+     * the lock, after this. */
+    int rc;
+    if (v->video_path[0] != '\0' &&
+        (rc = hx_video_open(v->video_path, v->fmt.width_px, v->fmt.height_px, 10.0, &v->video)) != 0) {
+        snprintf(msg, msg_size, "[vision] video: cannot write %s (%s)", v->video_path,
+                 hx_video_status_str(rc));
+        v->video = NULL;
+        return CTL_VISION_ECONFIG;
+    }
+    return 0;
 }
 
 bool ctl_vision_submit(ctl_vision *v, const ctl_vision_job *job)
@@ -274,20 +312,30 @@ void ctl_vision_set_cycle(ctl_vision *v, uint64_t cycle)
     __atomic_store_n(&v->cycle, cycle, __ATOMIC_RELAXED);
 }
 
-void ctl_vision_stop(ctl_vision *v)
+int ctl_vision_stop(ctl_vision *v, char *msg, size_t msg_size)
 {
     if (v == NULL)
-        return;
-    pthread_mutex_lock(&v->lock);
-    v->stop = true;
-    pthread_cond_signal(&v->wake);
-    pthread_mutex_unlock(&v->lock);
-    pthread_join(v->thread, NULL);
-    pthread_cond_destroy(&v->wake);
-    pthread_mutex_destroy(&v->lock);
-    if (v->video != NULL)
-        hx_video_close(v->video);
+        return 0;
+    if (v->thread_started) {
+        pthread_mutex_lock(&v->lock);
+        v->stop = true;
+        pthread_cond_signal(&v->wake);
+        pthread_mutex_unlock(&v->lock);
+        pthread_join(v->thread, NULL);
+        pthread_cond_destroy(&v->wake);
+        pthread_mutex_destroy(&v->lock);
+    }
+    int status = 0;
+    if (v->video != NULL) {
+        int rc = hx_video_close(v->video);
+        if (rc != HX_OK) {
+            snprintf(msg, msg_size, "[vision] video %s: cannot be finished: %s", v->video_path,
+                     hx_video_status_str(rc));
+            status = -1;
+        }
+    }
     hx_vision_destroy(v->pipe);
     hx_camera_close(v->cam);
     free(v);
+    return status;
 }

@@ -43,13 +43,24 @@ typedef struct ctl_vision ctl_vision;
 enum { CTL_VISION_ECAMERA = -1, CTL_VISION_ECONFIG = -2 };
 
 /*
- * Open the camera, load the calibration and pipeline settings, create the
- * pipeline and the video (when configured) and start the thread.  Returns
- * 0; CTL_VISION_ECAMERA when the camera cannot be used (the loop can run
- * PID-only); CTL_VISION_ECONFIG when a settings, calibration or video file
- * is wrong.  msg says what failed and where.
+ * Load the pipeline settings and the calibration and create the pipeline,
+ * check that the video (when configured) can be created, then open the
+ * camera and check the calibration's image size against it.  The files
+ * come first, so that a wrong one is reported whether or not the camera
+ * opens.  Returns 0; CTL_VISION_ECONFIG when a settings, calibration or
+ * video file is wrong; CTL_VISION_ECAMERA when the camera cannot be used
+ * (the loop can run PID-only).  msg says what failed and where.  Nothing
+ * is written and no thread runs until ctl_vision_begin().
  */
 int ctl_vision_start(const ctl_config *cfg, ctl_vision **out, char *msg, size_t msg_size);
+
+/*
+ * When the run begins (the drives are up): create the video, when
+ * configured, and start the thread.  Returns 0, CTL_VISION_ECONFIG when the
+ * video cannot be created, CTL_VISION_ECAMERA when the thread cannot start;
+ * on failure the caller still stops v.
+ */
+int ctl_vision_begin(ctl_vision *v, char *msg, size_t msg_size);
 
 /* Hand a job to the worker; false if one is still in flight. */
 bool ctl_vision_submit(ctl_vision *v, const ctl_vision_job *job);
@@ -64,7 +75,9 @@ void ctl_vision_set_cycle(ctl_vision *v, uint64_t cycle);
 /* True while a submitted job has not been polled back. */
 bool ctl_vision_busy(const ctl_vision *v);
 
-/* Stop the thread (after the job in hand), close everything; v may be NULL. */
-void ctl_vision_stop(ctl_vision *v);
+/* Stop the thread (after the job in hand), finish the video (renamed to its
+ * name: video.h) and close everything; v may be NULL.  Non-zero, with msg,
+ * when the video could not be finished. */
+int ctl_vision_stop(ctl_vision *v, char *msg, size_t msg_size);
 
 #endif

@@ -45,6 +45,9 @@ UNIT_TESTS += outer
 # hexa-ctl's trajectory sequencer and outer-loop timing, without a bus.
 UNIT_TESTS += ctl_seq
 test_ctl_seq_SRCS := apps/hexa-ctl-src/sequencer.c apps/hexa-ctl-src/config.c
+# hexa-ctl's settings and log files (apps/hexa-ctl-src/config.h), without a bus.
+UNIT_TESTS += ctl_config
+test_ctl_config_SRCS := apps/hexa-ctl-src/config.c
 # Stereo calibration (apps/vision/calib.h), detection and the pipeline:
 # linked with libhexavis_vision.a and the simulated camera.
 UNIT_TESTS += vision_calib

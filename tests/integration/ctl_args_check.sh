@@ -1,0 +1,135 @@
+#!/usr/bin/env bash
+# ctl_args_check: hexa-ctl's command line, settings and output files, on the
+# host: no CAN bus is needed, since every case ends before the bus or at the
+# bus (an interface that does not exist, hxnosuch0: exit 3 whether or not
+# the kernel has SocketCAN), and no simulator (the cameras are named after
+# a truth object nobody publishes, so the hybrid modes find no camera).
+#
+#   tests/integration/ctl_args_check.sh [BUILD_DIR]     (default build/release)
+#
+# 1. The options take the file's ranges: --duration 1e-9 and 1e30, --settle
+#    1e30 are exit 2, naming the key and its range.
+# 2. [bus] nodes: an empty item, a leading zero (octal to another reader)
+#    are exit 2 with FILE:LINE:; [geometry] arm_mm = -5 names the key and
+#    its line.
+# 3. Logs: a run that ends before its loop (here at the bus) leaves existing
+#    --log / --vision-log files as they were and no temporary behind; a log
+#    in a missing directory, in one that takes no file (/proc), a directory,
+#    /dev/full, and two logs naming one file are exit 2 before the bus, with
+#    the file and the reason, leaving the other log as it was.
+# 4. Hybrid modes without a camera: a missing --calib, a --vision-config with
+#    an unknown key, a --video in a missing directory are exit 2 naming the
+#    file; good ones reach the bus (exit 3) and leave nothing written.
+# Last line "ctl-args: N passed, M failed"; status 1 on any failure.
+set -uo pipefail
+cd "$(dirname "$0")/../.."
+B=${1:-build/release}
+CTL=$B/apps/hexa-ctl
+. tests/support/check.sh
+need ctl-args "$CTL"
+TMP=$(mktemp -d)
+trap 'rm -rf "$TMP"' EXIT
+IF=hxnosuch0
+# no simulator publishes this truth object: the sim camera cannot open
+NOCAM=$TMP/nocam.ini
+printf '[vision]\nleft = /hexavis-truth-ctl-args-none\nright = /hexavis-truth-ctl-args-none\n' >"$NOCAM"
+
+# run EXPECTED-STATUS NAME ARGS...: hexa-ctl's stderr in $out, status in $rc
+run() {
+    local want=$1 name=$2
+    shift 2
+    out=$("$CTL" "$@" 2>&1); rc=$?
+    check "$name: exit $want (got $rc: $(head -c 300 <<<"$out"))" test "$rc" -eq "$want"
+}
+has() { grep -qF -- "$2" <<<"$out" || { echo "     missing: '$2'"; return 1; }; }
+says() { check "$1: says '$2'" has "$1" "$2"; }
+same() { cmp -s "$1" <(printf '%s\n' "$2"); }
+# the files in a folder, one per line
+files() { (cd "$1" && ls -A); }
+
+# ---- 1. option ranges -------------------------------------------------------
+run 2 "--duration 1e-9" -i $IF --duration 1e-9
+says "--duration 1e-9" "--duration: duration_s: 1e-9 is outside 0.001..3600"
+run 2 "--duration 1e30" -i $IF --duration 1e30
+says "--duration 1e30" "is outside 0.001..3600"
+run 2 "--settle 1e30" -i $IF --settle 1e30
+says "--settle 1e30" "--settle: settle_s: 1e30 is outside 0..3600"
+run 3 "--duration 0.001 --settle 0 reach the bus" -i $IF --duration 0.001 --settle 0
+says "--duration 0.001 --settle 0" "$IF"
+
+# ---- 2. node lists and geometry with FILE:LINE ------------------------------
+f=$TMP/nodes-empty.ini; printf '[bus]\nnodes = 1,,2,3,4,5,6\n' >"$f"
+run 2 "nodes = 1,,2,3,4,5,6" -c "$f" -i $IF
+says "nodes = 1,,2,3,4,5,6" "$f:2: nodes: "
+says "nodes = 1,,2,3,4,5,6" "item 2 is empty"
+f=$TMP/nodes-trail.ini; printf '[bus]\nnodes = 1,2,3,4,5,6,\n' >"$f"
+run 2 "nodes = 1,2,3,4,5,6," -c "$f" -i $IF
+says "nodes = 1,2,3,4,5,6," "$f:2: nodes: "
+for v in 010 08; do
+    f=$TMP/nodes-$v.ini; printf '; zero\n[bus]\nnodes = %s,2,3,4,5,6\n' $v >"$f"
+    run 2 "nodes = $v,2,3,4,5,6" -c "$f" -i $IF
+    says "nodes = $v,..." "$f:3: nodes: "
+    says "nodes = $v,..." "'$v' has a leading zero"
+done
+f=$TMP/nodes-hex.ini; printf '[bus]\nnodes = 0x0A,2,3,4,5,6\n' >"$f"
+run 3 "nodes = 0x0A,2,3,4,5,6 reaches the bus" -c "$f" -i $IF
+f=$TMP/geom.ini; printf '[geometry]\nrod_mm = 250\n\narm_mm = -5\n' >"$f"
+run 2 "[geometry] arm_mm = -5" -c "$f" -i $IF
+says "[geometry] arm_mm = -5" "$f:4: [geometry] arm_mm = -5 is not a usable robot"
+
+# ---- 3. logs ------------------------------------------------------------------
+D=$TMP/logs; mkdir "$D"
+printf 'precious\n' >"$D/run.csv"; printf 'precious v\n' >"$D/v.csv"
+run 3 "logs, bus missing" -i $IF --log "$D/run.csv" --vision-log "$D/v.csv"
+check "logs, bus missing: run.csv as it was" same "$D/run.csv" precious
+check "logs, bus missing: v.csv as it was" same "$D/v.csv" "precious v"
+check "logs, bus missing: nothing else in the folder ($(files "$D" | tr '\n' ' '))" \
+    test "$(files "$D" | tr '\n' ' ')" = "run.csv v.csv "
+run 2 "--vision-log in a missing directory" -i $IF --log "$D/run.csv" --vision-log "$TMP/nosuch/v.csv"
+says "--vision-log in a missing directory" "--vision-log $TMP/nosuch/v.csv: directory $TMP/nosuch: No such file or directory"
+check "--vision-log in a missing directory: run.csv as it was" same "$D/run.csv" precious
+run 2 "--log in /proc" -i $IF --log /proc/hexa-ctl-run.csv --vision-log "$D/v.csv"
+says "--log in /proc" "--log /proc/hexa-ctl-run.csv: cannot create a file in /proc: "
+check "--log in /proc: v.csv as it was" same "$D/v.csv" "precious v"
+run 2 "--log a directory" -i $IF --log "$D"
+says "--log a directory" "--log $D: is a directory"
+run 2 "--log /dev/full" -i $IF --log /dev/full --vision-log "$D/v.csv"
+says "--log /dev/full" "--log /dev/full: write failed: No space left on device"
+check "--log /dev/full: v.csv as it was" same "$D/v.csv" "precious v"
+check "--log /dev/full: still a device" test -c /dev/full
+run 2 "--log and --vision-log one file" -i $IF --log "$D/run.csv" --vision-log "$D/../logs/run.csv"
+says "--log and --vision-log one file" "--log and --vision-log both name"
+run 3 "--log /dev/null is written directly" -i $IF --log /dev/null
+check "--log /dev/null: still a device" test -c /dev/null
+check "logs: nothing left in the folder ($(files "$D" | tr '\n' ' '))" \
+    test "$(files "$D" | tr '\n' ' ')" = "run.csv v.csv "
+
+# ---- 4. vision files, checked without a camera ---------------------------------
+run 2 "--calib missing" -c "$NOCAM" --control hybrid-rigid -i $IF --calib "$TMP/nosuch.yaml" \
+    --log "$D/run.csv"
+says "--calib missing" "[vision] calib: $TMP/nosuch.yaml: cannot read"
+check "--calib missing: run.csv as it was" same "$D/run.csv" precious
+f=$TMP/v-bad.ini; printf '[detect]\n; a key that is not one\nbogus = 1\n' >"$f"
+run 2 "--vision-config unknown key" -c "$NOCAM" --control hybrid-bfo -i $IF --vision-config "$f" \
+    --log "$D/run.csv" --vision-log "$D/v.csv"
+says "--vision-config unknown key" "$f:3: "
+check "--vision-config unknown key: run.csv as it was" same "$D/run.csv" precious
+check "--vision-config unknown key: v.csv as it was" same "$D/v.csv" "precious v"
+run 2 "--video in a missing directory" -c "$NOCAM" --control hybrid-rigid -i $IF \
+    --video "$TMP/nosuch/left.avi"
+says "--video in a missing directory" "[vision] video $TMP/nosuch/left.avi: directory $TMP/nosuch: No such file or directory"
+run 2 "--video not .avi" -c "$NOCAM" --control hybrid-rigid -i $IF --video "$D/left.mp4"
+says "--video not .avi" "$D/left.mp4: the name must end in .avi"
+f=$TMP/v-good.ini; printf '[detect]\n' >"$f"
+V=$TMP/video; mkdir "$V"
+run 3 "good vision files, no camera: reach the bus" -c "$NOCAM" --control hybrid-rigid -i $IF \
+    --vision-config "$f" --video "$V/left.avi" --log "$D/run.csv"
+says "good vision files, no camera" "no vision, every target PID-only"
+check "good vision files: no video started ($(files "$V" | tr '\n' ' '))" test -z "$(files "$V")"
+check "good vision files: run.csv as it was" same "$D/run.csv" precious
+
+out=$("$CTL" --help 2>&1); rc=$?
+check "--help: exit 0" test $rc -eq 0
+says "--help" "FILE.part-XXXXXX"
+says "--help" "4 a log or the video could not be written"
+summary ctl-args
