@@ -263,6 +263,17 @@ static void bad_inputs_are_rejected(void **state)
     c.accept_dist_mm = -1.0f;
     assert_int_equal(hx_adjust_solve(&c, &rig, obs, ws, n, &r), HX_EINVAL);
     c = good;
+    c.accept_plane_mm = -1.0f;
+    assert_int_equal(hx_adjust_solve(&c, &rig, obs, ws, n, &r), HX_EINVAL);
+    assert_int_equal(hx_adjust_workspace_size(&c), 0);
+    c.accept_plane_mm = NAN;
+    assert_int_equal(hx_adjust_solve(&c, &rig, obs, ws, n, &r), HX_ENONFINITE);
+    c.accept_plane_mm = 0.0f; /* >= 0 */
+    assert_int_equal(hx_adjust_solve(&c, &rig, obs, ws, n, &r), HX_OK);
+    c = good;
+    c.accept_dist_mm = INFINITY;
+    assert_int_equal(hx_adjust_solve(&c, &rig, obs, ws, n, &r), HX_ENONFINITE);
+    c = good;
     c.cost.w_dist_per_mm[1] = -1.0f;
     assert_int_equal(hx_adjust_solve(&c, &rig, obs, ws, n, &r), HX_EINVAL);
     c = good;
@@ -303,6 +314,142 @@ static void default_config_and_determinism(void **state)
     assert_int_equal(a.evaluations, b.evaluations);
     /* every bacterium step evaluates at least once */
     assert_true(a.evaluations >= 16u + 4u * 6u * 16u * 16u);
+}
+
+static void observe(const hx_stereo_rig *rig, const hx_marker_set *set,
+                    hx_stereo_obs obs[HX_MARKER_COUNT])
+{
+    for (int j = 0; j < HX_MARKER_COUNT; j++)
+        obs[j] = project_by_hand(rig, set->p_mm[j]);
+}
+
+/* Each threshold judges its own errors, on plates whose errors after the
+ * adjustment are pinned down by geometry whatever BFO picks:
+ * - green 70 mm from blue instead of 40, the rest exact: ±2 px moves a
+ *   marker at 600 mm by at most ~17 mm in depth (4.3 mm/px of disparity)
+ *   and a few mm sideways (0.86 mm/px, and the 3 % of its distance from
+ *   the optical axis that 17 mm of depth scale), and depth only lengthens
+ *   a 70 mm sideways distance, so green's ε stays above 20 mm while red's
+ *   and yellow's, and δ, can be kept small.  With ε_d = δ_d = 10 mm the
+ *   plate is rejected on green alone.
+ * - blue 30 mm nearer the cameras than the plane of the others, with
+ *   D_r = 50 mm (= hypot(40, 30)) and w_δ = 0: J sees no error and BFO
+ *   has no reason to move blue back, so δ stays near 30 mm (no marker
+ *   moves by more than ~17 mm in depth) while every ε stays near 0.
+ *   ε_d = 1 mm with δ_d = 100 mm accepts it, ε_d = 100 mm with δ_d = 1 mm
+ *   rejects it.
+ * - on the boundary, ε_d and δ_d equal to the largest ε and to δ after
+ *   the adjustment (the solve is deterministic) accept, as "<=" says, and
+ *   the next float below either rejects. */
+static void acceptance_uses_each_threshold(void **state)
+{
+    (void)state;
+    const hx_stereo_rig rig = hx_stereo_default_rig();
+    hx_marker_set set;
+    hx_stereo_obs obs[HX_MARKER_COUNT];
+    hx_adjust_result r;
+
+    plate_by_hand(60.0f, 10.0f, 600.0f, &set);
+    set.p_mm[HX_MARKER_GREEN] = hx_vec3_make(60.0f - 35.0f, 10.0f - 60.6217783f, 600.0f);
+    observe(&rig, &set, obs);
+    hx_adjust_config cfg = hx_adjust_default_config(NULL);
+    cfg.accept_dist_mm = 10.0f;
+    cfg.accept_plane_mm = 10.0f;
+    assert_int_equal(solve(&cfg, &rig, obs, &r), HX_OK);
+    printf("green 30 mm out: eps after %.2f %.2f %.2f mm, delta %.2f mm\n",
+           (double)r.after.dist_err_mm[0], (double)r.after.dist_err_mm[1],
+           (double)r.after.dist_err_mm[2], (double)r.after.plane_dist_mm);
+    assert_true(r.after.dist_err_mm[HX_MARKER_GREEN - 1] > 20.0f);
+    assert_true(r.after.dist_err_mm[HX_MARKER_RED - 1] <= 10.0f);
+    assert_true(r.after.dist_err_mm[HX_MARKER_YELLOW - 1] <= 10.0f);
+    assert_true(r.after.plane_dist_mm <= 10.0f);
+    assert_false(r.accepted);
+
+    plate_by_hand(60.0f, 10.0f, 600.0f, &set);
+    set.p_mm[HX_MARKER_BLUE].z -= 30.0f;
+    observe(&rig, &set, obs);
+    cfg = hx_adjust_default_config(NULL);
+    for (int j = 0; j < 3; j++)
+        cfg.cost.ref_dist_mm[j] = 50.0f;
+    cfg.cost.w_plane_per_mm = 0.0f;
+    cfg.accept_dist_mm = 1.0f;
+    cfg.accept_plane_mm = 100.0f;
+    assert_int_equal(solve(&cfg, &rig, obs, &r), HX_OK);
+    printf("blue 30 mm off the plane: eps after %.3f %.3f %.3f mm, delta %.2f mm\n",
+           (double)r.after.dist_err_mm[0], (double)r.after.dist_err_mm[1],
+           (double)r.after.dist_err_mm[2], (double)r.after.plane_dist_mm);
+    float eps_max = 0.0f;
+    for (int j = 0; j < 3; j++)
+        eps_max = fmaxf(eps_max, r.after.dist_err_mm[j]);
+    assert_true(eps_max <= 1.0f);
+    assert_true(r.after.plane_dist_mm > 10.0f && r.after.plane_dist_mm < 50.0f);
+    assert_true(r.accepted);
+    const hx_markers_errors after = r.after;
+
+    cfg.accept_dist_mm = 100.0f;
+    cfg.accept_plane_mm = 1.0f;
+    assert_int_equal(solve(&cfg, &rig, obs, &r), HX_OK);
+    assert_memory_equal(&r.after, &after, sizeof after);
+    assert_false(r.accepted);
+
+    cfg.accept_dist_mm = eps_max;
+    cfg.accept_plane_mm = after.plane_dist_mm;
+    assert_int_equal(solve(&cfg, &rig, obs, &r), HX_OK);
+    assert_memory_equal(&r.after, &after, sizeof after);
+    assert_true(r.accepted);
+    cfg.accept_dist_mm = nextafterf(eps_max, 0.0f);
+    assert_int_equal(solve(&cfg, &rig, obs, &r), HX_OK);
+    assert_false(r.accepted);
+    cfg.accept_dist_mm = eps_max;
+    cfg.accept_plane_mm = nextafterf(after.plane_dist_mm, 0.0f);
+    assert_int_equal(solve(&cfg, &rig, obs, &r), HX_OK);
+    assert_false(r.accepted);
+}
+
+/* δu_l and δu_r are bounded by L_u, U_u and δv_l by L_v, U_v, with four
+ * different values so that no bound can stand in for another: at the cost
+ * (in bounds or HX_EINVAL, coordinate by coordinate) and in what the solve
+ * returns on synthetic scenes. */
+static void each_coordinate_has_its_own_bounds(void **state)
+{
+    (void)state;
+    const hx_marker_layout layout = hx_marker_default_layout();
+    hx_adjust_config cfg = hx_adjust_default_config(&layout);
+    cfg.lower_u_px = -0.5f;
+    cfg.upper_u_px = 0.25f;
+    cfg.lower_v_px = -2.0f;
+    cfg.upper_v_px = 1.5f;
+    const scene_config scfg = scene_default_config();
+    hx_prng rng;
+    hx_prng_seed(&rng, 11);
+    for (int k = 0; k < 4; k++) {
+        scene sc;
+        while (scene_make(&scfg, &layout, &rng, &sc) != 0) {
+        }
+        /* value, and whether it is in bounds for a u and for a v coordinate */
+        const struct {
+            float v;
+            bool u_ok, v_ok;
+        } probe[] = {{-0.5f, true, true},  {0.25f, true, true},  {-1.0f, false, true},
+                     {1.0f, false, true},  {-2.0f, false, true}, {1.5f, false, true},
+                     {-2.25f, false, false}, {1.75f, false, false}};
+        for (int m = 0; m < HX_ADJUST_DIM; m++)
+            for (size_t p = 0; p < sizeof probe / sizeof probe[0]; p++) {
+                float theta[HX_ADJUST_DIM] = {0.0f}, j;
+                theta[m] = probe[p].v;
+                bool ok = m % 3 == 1 ? probe[p].v_ok : probe[p].u_ok;
+                assert_int_equal(hx_adjust_cost(&cfg, &sc.calib_rig, sc.obs, theta, &j),
+                                 ok ? HX_OK : HX_EINVAL);
+            }
+        hx_adjust_result r;
+        assert_int_equal(solve(&cfg, &sc.calib_rig, sc.obs, &r), HX_OK);
+        for (int j = 0; j < HX_MARKER_COUNT; j++) {
+            const hx_stereo_obs *d = &r.correction[j];
+            assert_true(d->ul_px >= -0.5f && d->ul_px <= 0.25f);
+            assert_true(d->ur_px >= -0.5f && d->ur_px <= 0.25f);
+            assert_true(d->vl_px >= -2.0f && d->vl_px <= 1.5f);
+        }
+    }
 }
 
 /* J by the generic modules, the way the paper writes it: eq. (9) for each
@@ -425,6 +572,8 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(nonpositive_disparity_is_infeasible),
     cmocka_unit_test(bad_inputs_are_rejected),
     cmocka_unit_test(default_config_and_determinism),
+    cmocka_unit_test(acceptance_uses_each_threshold),
+    cmocka_unit_test(each_coordinate_has_its_own_bounds),
     cmocka_unit_test(solver_cost_is_the_generic_cost),
 };
 

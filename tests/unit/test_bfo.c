@@ -6,9 +6,11 @@
  */
 #include "hx_test.h"
 
+#include "hexavis/adjust.h"
 #include "hexavis/bfo.h"
 #include "hexavis/prng.h"
 #include "hexavis/status.h"
+#include "../support/scene.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -389,40 +391,42 @@ static void default_config_is_the_papers(void **state)
 /* ---- a straightforward implementation of the documented algorithm ---- */
 
 #define REF_MAX_S 32
+#define REF_MAX_DIM HX_ADJUST_DIM
+#define REF_MAX_EVALS 40000
 
+/* Every point passed to the cost, in order, and the best one. */
 typedef struct ref_run {
-    float evaluated[40000][3]; /* every point passed to the cost, in order */
+    hx_bfo_cost_fn fn;
+    void *ctx;
+    int dim;
     unsigned n;
+    float evaluated[REF_MAX_EVALS][REF_MAX_DIM];
     float best_cost;
-    float best[3];
+    float best[REF_MAX_DIM];
 } ref_run;
-
-static float ref_cost3(const float *t)
-{
-    float s = 10.0f * 3.0f;
-    for (int m = 0; m < 3; m++)
-        s += t[m] * t[m] - 10.0f * cosf(6.28318531f * t[m]);
-    return s;
-}
 
 static float ref_eval(ref_run *r, const float *t)
 {
-    memcpy(r->evaluated[r->n], t, sizeof(float) * 3);
+    assert_true(r->n < REF_MAX_EVALS);
+    memcpy(r->evaluated[r->n], t, sizeof(float) * (size_t)r->dim);
     r->n++;
-    float c = ref_cost3(t);
+    float c = r->fn(t, r->ctx);
+    if (!isfinite(c)) /* infeasible: +inf, whatever the cost said */
+        c = INFINITY;
     if (r->n == 1 || c < r->best_cost) {
         r->best_cost = c;
-        memcpy(r->best, t, sizeof r->best);
+        memcpy(r->best, t, sizeof(float) * (size_t)r->dim);
     }
     return c;
 }
 
-static float ref_jcc(const hx_bfo_config *cfg, float pos[][3], const float *t)
+/* Jcc as bfo.h prints it: squared distances to every bacterium, libm expf. */
+static float ref_jcc(const hx_bfo_config *cfg, float pos[][REF_MAX_DIM], const float *t)
 {
     float s = 0.0f;
     for (int n = 0; n < cfg->n_bacteria; n++) {
         float d2 = 0.0f;
-        for (int m = 0; m < 3; m++)
+        for (int m = 0; m < cfg->dim; m++)
             d2 += (t[m] - pos[n][m]) * (t[m] - pos[n][m]);
         s += -cfg->d_attract * expf(-cfg->w_attract * d2) +
              cfg->h_repellant * expf(-cfg->w_repellant * d2);
@@ -430,15 +434,19 @@ static float ref_jcc(const hx_bfo_config *cfg, float pos[][3], const float *t)
     return s;
 }
 
-static void ref_solve(const hx_bfo_config *cfg, ref_run *r)
+static void ref_solve(const hx_bfo_config *cfg, hx_bfo_cost_fn fn, void *ctx, ref_run *r)
 {
-    const int S = cfg->n_bacteria;
-    float pos[REF_MAX_S][3], cost[REF_MAX_S], health[REF_MAX_S];
+    const int S = cfg->n_bacteria, M = cfg->dim;
+    assert_true(S <= REF_MAX_S && M <= REF_MAX_DIM);
+    float pos[REF_MAX_S][REF_MAX_DIM], cost[REF_MAX_S], health[REF_MAX_S];
     hx_prng rng;
     hx_prng_seed(&rng, cfg->seed);
+    r->fn = fn;
+    r->ctx = ctx;
+    r->dim = M;
     r->n = 0;
     for (int i = 0; i < S; i++) {
-        for (int m = 0; m < 3; m++)
+        for (int m = 0; m < M; m++)
             pos[i][m] = hx_prng_range(&rng, cfg->lower[m], cfg->upper[m]);
         cost[i] = ref_eval(r, pos[i]);
     }
@@ -449,19 +457,19 @@ static void ref_solve(const hx_bfo_config *cfg, ref_run *r)
                 for (int i = 0; i < S; i++) {
                     float f_last = cost[i] + ref_jcc(cfg, pos, pos[i]);
                     health[i] += f_last;
-                    float d[3], n2;
+                    float d[REF_MAX_DIM], n2;
                     do {
                         n2 = 0.0f;
-                        for (int m = 0; m < 3; m++) {
+                        for (int m = 0; m < M; m++) {
                             d[m] = hx_prng_range(&rng, -1.0f, 1.0f);
                             n2 += d[m] * d[m];
                         }
                     } while (!(n2 > 0.0f));
                     float inv = 1.0f / sqrtf(n2);
-                    for (int m = 0; m < 3; m++)
+                    for (int m = 0; m < M; m++)
                         d[m] = cfg->step[m] * (d[m] * inv);
                     for (int swims = 0;; swims++) {
-                        for (int m = 0; m < 3; m++) {
+                        for (int m = 0; m < M; m++) {
                             float v = pos[i][m] + d[m];
                             pos[i][m] = v > cfg->upper[m] ? cfg->upper[m]
                                         : v < cfg->lower[m] ? cfg->lower[m] : v;
@@ -484,18 +492,18 @@ static void ref_solve(const hx_bfo_config *cfg, ref_run *r)
                 used[best] = 1;
                 order[q] = best;
             }
-            float np[REF_MAX_S][3], nc[REF_MAX_S];
+            float np[REF_MAX_S][REF_MAX_DIM], nc[REF_MAX_S];
             for (int q = 0; q < S; q++) {
                 int src = q < S - S / 2 ? order[q] : order[q - (S - S / 2)];
                 memcpy(np[q], pos[src], sizeof np[q]);
                 nc[q] = cost[src];
             }
-            memcpy(pos, np, sizeof(float) * 3 * (size_t)S);
+            memcpy(pos, np, sizeof(float) * REF_MAX_DIM * (size_t)S);
             memcpy(cost, nc, sizeof(float) * (size_t)S);
         }
         for (int i = 0; i < S; i++) {
             if (hx_prng_uniform(&rng) < cfg->p_elim_disp) {
-                for (int m = 0; m < 3; m++)
+                for (int m = 0; m < M; m++)
                     pos[i][m] = hx_prng_range(&rng, cfg->lower[m], cfg->upper[m]);
                 cost[i] = ref_eval(r, pos[i]);
             }
@@ -503,6 +511,7 @@ static void ref_solve(const hx_bfo_config *cfg, ref_run *r)
     }
 }
 
+/* The library's cost calls, checked point by point against the reference. */
 typedef struct recorder {
     const ref_run *ref;
     unsigned n, mismatches;
@@ -511,23 +520,53 @@ typedef struct recorder {
 static float recorded(const float *t, void *ctx)
 {
     recorder *rec = ctx;
-    if (rec->n >= rec->ref->n || memcmp(t, rec->ref->evaluated[rec->n], sizeof(float) * 3) != 0)
+    const ref_run *ref = rec->ref;
+    if (rec->n >= ref->n ||
+        memcmp(t, ref->evaluated[rec->n], sizeof(float) * (size_t)ref->dim) != 0)
         rec->mismatches++;
     rec->n++;
-    return ref_cost3(t);
+    return ref->fn(t, ref->ctx);
+}
+
+/* Solves cfg with the library and the reference and requires the same run:
+ * the same points evaluated in the same order (so the same count), and the
+ * same best point and cost. */
+static void assert_same_run(const hx_bfo_config *cfg, hx_bfo_cost_fn fn, void *ctx)
+{
+    static ref_run ref;
+    ref_solve(cfg, fn, ctx, &ref);
+    recorder rec = {&ref, 0, 0};
+    float t[HX_BFO_MAX_DIM];
+    hx_bfo_result r;
+    size_t n = hx_bfo_workspace_size(cfg);
+    void *ws = malloc(n);
+    assert_non_null(ws);
+    int rc = hx_bfo_solve(cfg, recorded, &rec, ws, n, t, &r);
+    free(ws);
+    assert_int_equal(rc, isfinite(ref.best_cost) ? HX_OK : HX_ENOCONVERGE);
+    assert_int_equal(rec.n, ref.n);
+    assert_int_equal(r.evaluations, ref.n);
+    assert_int_equal(rec.mismatches, 0);
+    assert_memory_equal(&r.cost, &ref.best_cost, sizeof r.cost);
+    assert_memory_equal(t, ref.best, sizeof(float) * (size_t)cfg->dim);
+}
+
+static float rastrigin3(const float *t, void *ctx)
+{
+    (void)ctx;
+    float s = 10.0f * 3.0f;
+    for (int m = 0; m < 3; m++)
+        s += t[m] * t[m] - 10.0f * cosf(6.28318531f * t[m]);
+    return s;
 }
 
 /* With the swarm term off both compute the same float operations, so every
  * evaluated point must agree bit for bit: loop order, tumbles, clamping,
  * health, reproduction (a discarded sort would show at once), redraws.  An
- * odd S checks the surviving median.  With the swarm term on the fast path
- * rounds differently, and we only ask for the same best cost within 1e-3 in
- * most runs (a rounding difference can flip one comparison and then the
- * path). */
+ * odd S checks the surviving median. */
 static void agrees_with_straightforward_algorithm(void **state)
 {
     (void)state;
-    static ref_run ref;
     const int sizes[] = {16, 7};
     for (size_t k = 0; k < 2; k++) {
         hx_bfo_config cfg = box(3, -2.0f, 2.0f, 0.07f);
@@ -538,39 +577,94 @@ static void agrees_with_straightforward_algorithm(void **state)
         cfg.d_attract = cfg.h_repellant = 0.0f;
         for (uint64_t seed = 1; seed <= 3; seed++) {
             cfg.seed = seed;
-            ref_solve(&cfg, &ref);
-            recorder rec = {&ref, 0, 0};
-            float t[HX_BFO_MAX_DIM];
-            hx_bfo_result r;
-            size_t n = hx_bfo_workspace_size(&cfg);
-            void *ws = malloc(n);
-            assert_int_equal(hx_bfo_solve(&cfg, recorded, &rec, ws, n, t, &r), HX_OK);
-            free(ws);
-            assert_int_equal(rec.n, ref.n);
-            assert_int_equal(rec.mismatches, 0);
-            assert_memory_equal(t, ref.best, sizeof ref.best);
+            assert_same_run(&cfg, rastrigin3, NULL);
         }
     }
-    int close = 0, runs = 0;
-    for (uint64_t seed = 1; seed <= 10; seed++, runs++) {
+}
+
+typedef struct adjust_problem {
+    hx_adjust_config cfg;
+    const hx_stereo_rig *rig;
+    const hx_stereo_obs *obs;
+} adjust_problem;
+
+static float adjust_cost(const float *t, void *ctx)
+{
+    const adjust_problem *p = ctx;
+    float j = NAN;
+    assert_int_equal(hx_adjust_cost(&p->cfg, p->rig, p->obs, t, &j), HX_OK);
+    return j;
+}
+
+/* With the swarm term on, the library computes Jcc differently (bfo.h: a
+ * quadratic along the swim line, a table of pair terms, a polynomial exp),
+ * so the two agree only up to rounding, and a comparison of fitnesses could
+ * in principle flip on it and send the runs apart.  On the adjustment
+ * problem none does: bench_adjust requires the same runs on 200 scenes.
+ * Here the first 8 of them, drawn as bench_adjust draws them, with the
+ * paper's settings, must give the same run point by point.  A wrong Jcc
+ * flips some swim test in most of them: a table entry left stale after a
+ * redraw in all 8, w_attract off by only 0.1 % in about a third (71 of the
+ * bench's 200), so a few of these 8 as well. */
+static void swarm_on_agrees_on_the_adjustment_problem(void **state)
+{
+    (void)state;
+    const hx_marker_layout layout = hx_marker_default_layout();
+    const scene_config scfg = scene_default_config();
+    for (uint64_t seed = 1; seed <= 8; seed++) {
+        hx_prng rng;
+        hx_prng_seed(&rng, seed);
+        scene sc;
+        while (scene_make(&scfg, &layout, &rng, &sc) != 0) {
+        }
+        adjust_problem p = {hx_adjust_default_config(&layout), &sc.calib_rig, sc.obs};
+        hx_bfo_config cfg = p.cfg.bfo;
+        for (int m = 0; m < HX_ADJUST_DIM; m++) {
+            cfg.lower[m] = m % 3 == 1 ? p.cfg.lower_v_px : p.cfg.lower_u_px;
+            cfg.upper[m] = m % 3 == 1 ? p.cfg.upper_v_px : p.cfg.upper_u_px;
+        }
+        assert_same_run(&cfg, adjust_cost, &p);
+    }
+}
+
+/* The same with the swarm term on where the problems above do not go: an
+ * odd S, a box of ±0.5 px in which moves clamp often, and Rastrigin in 3-D;
+ * fewer chemotaxis steps (Nc 8, Nr 3, Ned 2: each redraw is still followed
+ * by chemotaxis) to keep it quick. */
+static void swarm_on_agrees_with_odd_population_and_clamping(void **state)
+{
+    (void)state;
+    const hx_marker_layout layout = hx_marker_default_layout();
+    const scene_config scfg = scene_default_config();
+    hx_prng rng;
+    hx_prng_seed(&rng, 17);
+    for (int k = 0; k < 6; k++) {
+        scene sc;
+        while (scene_make(&scfg, &layout, &rng, &sc) != 0) {
+        }
+        adjust_problem p = {hx_adjust_default_config(&layout), &sc.calib_rig, sc.obs};
+        hx_bfo_config cfg = hx_bfo_default_config(HX_ADJUST_DIM);
+        cfg.n_chemotactic = 8;
+        cfg.n_reproduction = 3;
+        cfg.n_elim_disp = 2;
+        cfg.seed = (uint64_t)k + 1u;
+        if (k % 3 == 1)
+            cfg.n_bacteria = 11;
+        if (k % 3 == 2)
+            for (int m = 0; m < HX_ADJUST_DIM; m++) {
+                cfg.lower[m] = p.cfg.lower_u_px = p.cfg.lower_v_px = -0.5f;
+                cfg.upper[m] = p.cfg.upper_u_px = p.cfg.upper_v_px = 0.5f;
+            }
+        assert_same_run(&cfg, adjust_cost, &p);
+    }
+    for (uint64_t seed = 1; seed <= 4; seed++) {
         hx_bfo_config cfg = box(3, -2.0f, 2.0f, 0.05f);
         cfg.n_chemotactic = 8;
         cfg.n_reproduction = 3;
         cfg.n_elim_disp = 2;
         cfg.seed = seed;
-        ref_solve(&cfg, &ref);
-        recorder rec = {&ref, 0, 0};
-        float t[HX_BFO_MAX_DIM];
-        hx_bfo_result r;
-        size_t n = hx_bfo_workspace_size(&cfg);
-        void *ws = malloc(n);
-        assert_int_equal(hx_bfo_solve(&cfg, recorded, &rec, ws, n, t, &r), HX_OK);
-        free(ws);
-        close += fabsf(r.cost - ref.best_cost) <= 1e-3f * fmaxf(1.0f, ref.best_cost);
+        assert_same_run(&cfg, rastrigin3, NULL);
     }
-    printf("swarm on: best cost within 1e-3 of the straightforward one in %d of %d runs\n",
-           close, runs);
-    assert_true(close >= 8);
 }
 
 /* The swarm term is part of every swim test: switching it off changes the
@@ -603,6 +697,8 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(invalid_config_is_rejected),
     cmocka_unit_test(default_config_is_the_papers),
     cmocka_unit_test(agrees_with_straightforward_algorithm),
+    cmocka_unit_test(swarm_on_agrees_on_the_adjustment_problem),
+    cmocka_unit_test(swarm_on_agrees_with_odd_population_and_clamping),
     cmocka_unit_test(swarm_term_changes_the_path),
 };
 

@@ -248,6 +248,11 @@ static void default_geometry_is_valid(void **state)
     bad.plate_socket_dir[2].x += 0.1f;
     assert_int_equal(hx_kin_check_geometry(&bad), HX_EINVAL);
     bad = g;
+    bad.rod_cone_max_rad = 3.2f; /* (0, π] */
+    assert_int_equal(hx_kin_check_geometry(&bad), HX_EINVAL);
+    bad.rod_cone_max_rad = 3.14159f;
+    assert_int_equal(hx_kin_check_geometry(&bad), HX_OK);
+    bad = g;
     bad.arm_mm = NAN;
     assert_int_equal(hx_kin_check_geometry(&bad), HX_ENONFINITE);
     assert_int_equal(hx_kin_check_geometry(NULL), HX_EINVAL);
@@ -464,6 +469,9 @@ static void transmission_falls_at_serial_singularity(void **state)
     assert_int_equal(hx_kin_inverse(&g, &over, th, &d), HX_EUNREACHABLE);
     assert_int_equal(d.reason, HX_KIN_NO_SOLUTION);
     assert_int_equal(d.failed_arms, 0x3f);
+    /* kinematics.h: both measures are 0 when an arm has no solution */
+    hx_assert_near(d.min_transmission, 0.0, 0.0);
+    hx_assert_near(d.inv_cond, 0.0, 0.0);
 }
 
 /* Determinant, in double, of the reference rod line matrix
@@ -556,6 +564,73 @@ static void conditioning_falls_at_parallel_singularity(void **state)
     assert_true(ic > 0.03f);
     assert_int_equal(hx_kin_inverse(&g, &g.home, th, &d), HX_OK);
     assert_true(d.inv_cond > 0.05f);
+}
+
+/* A machine built so that at one pose every rod is vertical, a parallel
+ * singularity by construction.  By hand: the level centred plate has
+ * ρ_i = c_i and r̂_i = Z_O, so row i of the rod line matrix is
+ * [0, 0, 1, c_iy / R_p, -c_ix / R_p, 0]: columns 0, 1 and 5 vanish (no rod
+ * resists a sideways push or a turn about Z), rank 3.  J⁻¹ and the forward
+ * solve's Jacobian in (X, Y, Z, α, β, γ) have the same rows, rescaled and
+ * (at a level pose ω = (γ̇, β̇, α̇)) with the last three columns reordered,
+ * so the same zero columns.  The arms stay far from a serial
+ * singularity: n_i = L (u_i × a) and (u_i × a)·Z_O = cos θ, so the
+ * transmission is cos θ* = 0.5.
+ * The dimensions: A_1 = (R_b cos δ_b, -R_b sin δ_b, 0) with the default
+ * base; at θ* = 60° the elbow is B_1 = A_1 + L (cos θ*, 0, sin θ*), and
+ * C_1 must lie straight above it: R_p = hypot(x_B, y_B), δ_p =
+ * atan2(-y_B, x_B), and δ_p = 60° - asin(s_p / 2 R_p) gives s_p.  The
+ * 120° symmetry of the layout does the same for the other pairs.  In float
+ * the rods lean by ~1e-7, well inside lu_factor's 1e-6 pivot threshold:
+ * every call that needs J or solves with J⁻¹ must report HX_EDEGENERATE,
+ * not a huge answer. */
+static void vertical_rods_are_singular(void **state)
+{
+    (void)state;
+    hx_kin_geometry g = hx_kin_default_geometry();
+    const double theta = 60.0 * DEG, L = g.arm_mm, Rb = g.base_radius_mm;
+    const double db = asin(g.base_pair_spacing_mm / (2.0 * Rb));
+    const double xb = Rb * cos(db) + L * cos(theta), yb = -Rb * sin(db);
+    const double rp = hypot(xb, yb), dp = atan2(-yb, xb);
+    g.plate_radius_mm = (float)rp;
+    g.plate_pair_spacing_mm = (float)(2.0 * rp * sin(60.0 * DEG - dp));
+    g.home = mkpose(0, 0, L * sin(theta) + g.rod_mm, 0, 0, 0);
+    assert_int_equal(hx_kin_center_sockets(&g), HX_OK);
+    assert_int_equal(hx_kin_check_geometry(&g), HX_OK);
+
+    float th[NA];
+    hx_kin_diag d;
+    assert_int_equal(hx_kin_inverse(&g, &g.home, th, &d), HX_OK);
+    for (int i = 0; i < NA; i++) {
+        hx_assert_near(th[i], theta, 1e-5);
+        hx_assert_near(d.arm[i].transmission, 0.5, 1e-5);
+    }
+    hx_assert_near(d.inv_cond, 0.0, 0.0);
+
+    float ji[NA][NA], j[NA][NA], ic = 7.0f;
+    assert_int_equal(hx_kin_jacobian(&g, &g.home, NULL, j), HX_EDEGENERATE);
+    assert_int_equal(hx_kin_jacobian(&g, &g.home, ji, j), HX_EDEGENERATE);
+    assert_int_equal(hx_kin_inverse_jacobian(&g, &g.home, th, &ic, NULL, j), HX_EDEGENERATE);
+    assert_int_equal(hx_kin_inverse_jacobian(&g, &g.home, th, &ic, NULL, NULL), HX_OK);
+    hx_assert_near(ic, 0.0, 0.0);
+    /* No torques hold a sideways force with every rod vertical. */
+    const float w[6] = {10.0f, 0, 0, 0, 0, 0};
+    float tau[NA];
+    assert_int_equal(hx_kin_torques(&g, &g.home, w, tau), HX_EDEGENERATE);
+    /* Newton's first step needs the same singular matrix. */
+    hx_kin_config cfg = hx_kin_default_config();
+    hx_pose q;
+    hx_kin_fk_result res;
+    assert_int_equal(hx_kin_forward(&g, &cfg, th, NULL, &q, &res), HX_EDEGENERATE);
+    assert_false(res.converged);
+
+    /* 10 mm lower the rods lean off the vertical and nothing is singular:
+     * the failures above are the pose's, not the machine's. */
+    hx_pose lower = g.home;
+    lower.z_mm -= 10.0f;
+    assert_int_equal(hx_kin_inverse_jacobian(&g, &lower, th, &ic, ji, j), HX_OK);
+    assert_true(ic > 0.0f);
+    assert_int_equal(hx_kin_torques(&g, &lower, w, tau), HX_OK);
 }
 
 /* FK(IK(x)) = x over thousands of reachable random poses, starting from
@@ -1015,6 +1090,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(unreachable_poses_say_why),
     cmocka_unit_test(transmission_falls_at_serial_singularity),
     cmocka_unit_test(conditioning_falls_at_parallel_singularity),
+    cmocka_unit_test(vertical_rods_are_singular),
     cmocka_unit_test(round_trip_random),
     cmocka_unit_test(forward_convergence_and_errors),
     cmocka_unit_test(forward_converges_quadratically),

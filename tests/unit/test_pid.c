@@ -120,6 +120,15 @@ static void invalid_config_rejected(void **state)
     /* kt_per_s = 0 is fine when back-calculation is not used. */
     cfg.antiwindup = HX_PID_ANTIWINDUP_CONDITIONAL;
     assert_int_equal(hx_pid_init(&pid, &cfg), HX_OK);
+    /* Integral limits of exactly 0 are allowed (<= 0, >= 0): no integral
+     * action whatever Ki, so u = Kp e = 0.75 for e = 0.75. */
+    cfg = good;
+    cfg.ki_per_s = 10.0f;
+    cfg.integral_min = 0.0f;
+    cfg.integral_max = 0.0f;
+    assert_int_equal(hx_pid_init(&pid, &cfg), HX_OK);
+    for (int k = 0; k < 3; k++)
+        assert_true(step_ok(&pid, 1.0f, 0.25f, 0.0f) == 0.75f);
     /* Kd / (T + h) overflows a float. */
     cfg = good;
     cfg.kd_s = 1e30f;
@@ -305,6 +314,55 @@ static void conditional_antiwindup_lower_limit(void **state)
     assert_true(step_ok(&pid, 0.0f, -0.5f, 0.0f) == -0.375f);
 }
 
+/* Both limits, by symmetry: s = +1 is the upper, s = -1 the lower one, and
+ * every output and integral below is mirrored with it.  e = 1.5 s: I =
+ * 0.375 s, then held at 0.625 s as above.  The error doubles to 3 s (P =
+ * 0.75 s, Ki h e = 0.75 s): I' = 1.375 s would overshoot, and the limit
+ * would be reached at I = 1 - 0.75 = 0.25 s, which lies BACK from the held
+ * 0.625 s; max(I[k-1], output_max - q) keeps 0.625 s, since taking 0.25 s
+ * would unwind the integral merely because the error grew.  With the error
+ * gone u = I = 0.625 s. */
+static void conditional_antiwindup_holds_integral_when_error_grows(void **state)
+{
+    (void)state;
+    for (float s = 1.0f; s >= -1.0f; s -= 2.0f) {
+        hx_pid_config cfg = windup_config(HX_PID_ANTIWINDUP_CONDITIONAL);
+        hx_pid pid;
+        assert_int_equal(hx_pid_init(&pid, &cfg), HX_OK);
+        assert_true(step_ok(&pid, 1.5f * s, 0.0f, 0.0f) == 0.75f * s);
+        assert_true(step_ok(&pid, 1.5f * s, 0.0f, 0.0f) == s);
+        assert_true(pid.integral == 0.625f * s);
+        for (int k = 0; k < 3; k++) {
+            assert_true(step_ok(&pid, 3.0f * s, 0.0f, 0.0f) == s);
+            assert_true(pid.integral == 0.625f * s);
+        }
+        assert_true(step_ok(&pid, 0.0f, 0.0f, 0.0f) == 0.625f * s);
+    }
+}
+
+/* Saturated by the feed-forward while the error pulls the other way:
+ * ff = 2 s, e = -0.5 s gives q = 2 s - 0.125 s = 1.875 s and Ki h e =
+ * -0.125 s.  v' lies past the limit but I' moves away from it, so the
+ * integral must follow I' (only integration INTO a limit is stopped):
+ * I = -0.125 s k, v' = (1.875 - 0.125 k) s, so u = s up to k = 7 (v' = s
+ * exactly), then 0.875 s and 0.75 s.  Holding I at 0 would keep u at the
+ * limit for good. */
+static void conditional_antiwindup_integrates_back_from_limit(void **state)
+{
+    (void)state;
+    for (float s = 1.0f; s >= -1.0f; s -= 2.0f) {
+        hx_pid_config cfg = windup_config(HX_PID_ANTIWINDUP_CONDITIONAL);
+        hx_pid pid;
+        assert_int_equal(hx_pid_init(&pid, &cfg), HX_OK);
+        for (int k = 1; k <= 7; k++) {
+            assert_true(step_ok(&pid, 0.0f, 0.5f * s, 2.0f * s) == s);
+            assert_true(pid.integral == -0.125f * s * (float)k);
+        }
+        assert_true(step_ok(&pid, 0.0f, 0.5f * s, 2.0f * s) == 0.875f * s);
+        assert_true(step_ok(&pid, 0.0f, 0.5f * s, 2.0f * s) == 0.75f * s);
+    }
+}
+
 /* The same run with a naive integrator: after 1001 steps at e = 1.5,
  * I = 0.375 * 1001 = 375.375.  With e = -0.5 each step removes 0.125 and
  * P = -0.125, so the n-th such step has v = 375.25 - 0.125 n: the output
@@ -378,6 +436,59 @@ static void back_calculation_tracks_limit(void **state)
     hx_assert_near(step_ok(&pid, 1.5f, 2.0f, 0.0f), 1.8125 / 1.5 - 0.25, 1e-6);
 }
 
+/* Back-calculation at the lower limit, with c = Kt h = 1 so that every
+ * value is dyadic: e = -1.5, q = -0.375.  Step 1: I = -0.375, u = -0.75.
+ * Then v' = I[k-1] - 0.75 < -1 and I[k] = (I[k-1] - 0.375 + (-1 + 0.375))
+ * / 2 = (I[k-1] - 1) / 2, so I[k] = -1 + 0.625 / 2^(k-1): the fixed point
+ * I* = -1 is the header's output_min - q + Ki e / Kt = -1 + 0.375 - 0.375.
+ * Then e = +0.5 (q = 0.125): I' = -0.875, v' = -0.75 is inside the limits,
+ * and u = -0.75 at once. */
+static void back_calculation_lower_limit(void **state)
+{
+    (void)state;
+    hx_pid_config cfg = windup_config(HX_PID_ANTIWINDUP_BACK_CALC);
+    cfg.kt_per_s = 64.0f;
+    hx_pid pid;
+    assert_int_equal(hx_pid_init(&pid, &cfg), HX_OK);
+    assert_true(step_ok(&pid, 0.0f, 1.5f, 0.0f) == -0.75f);
+    assert_true(pid.integral == -0.375f);
+    for (int k = 2; k <= 20; k++) {
+        assert_true(step_ok(&pid, 0.0f, 1.5f, 0.0f) == -1.0f);
+        assert_true(pid.integral == -1.0f + 0.625f * ldexpf(1.0f, 1 - k));
+    }
+    for (int k = 0; k < 40; k++) /* to I* = -1 within float */
+        assert_true(step_ok(&pid, 0.0f, 1.5f, 0.0f) == -1.0f);
+    assert_true(pid.integral == -1.0f);
+    assert_true(step_ok(&pid, 0.0f, -0.5f, 0.0f) == -0.75f);
+    assert_true(pid.integral == -0.875f);
+}
+
+/* Back-calculation stays within the integral limits.  Kp = 1, e = 1.5 s
+ * (s = +1, then mirrored), c = 1, integral limits +-0.0625: P = 1.5 s alone
+ * is past the output limit, so tracking pulls I towards output_max - q =
+ * -0.5 s.  At every step I' = clamp(I[k-1] + 0.375 s) = 0.0625 s, v' =
+ * 1.5625 s, and (I' + c (output_max - q)) / (1 + c) = (0.0625 - 0.5) s / 2
+ * = -0.21875 s lies beyond the other integral limit: I = -0.0625 s.  With
+ * the error gone, u = I. */
+static void back_calculation_respects_integral_limits(void **state)
+{
+    (void)state;
+    for (float s = 1.0f; s >= -1.0f; s -= 2.0f) {
+        hx_pid_config cfg = windup_config(HX_PID_ANTIWINDUP_BACK_CALC);
+        cfg.kp = 1.0f;
+        cfg.kt_per_s = 64.0f;
+        cfg.integral_min = -0.0625f;
+        cfg.integral_max = 0.0625f;
+        hx_pid pid;
+        assert_int_equal(hx_pid_init(&pid, &cfg), HX_OK);
+        for (int k = 0; k < 50; k++) {
+            assert_true(step_ok(&pid, 1.5f * s, 0.0f, 0.0f) == s);
+            assert_true(pid.integral == -0.0625f * s);
+        }
+        assert_true(step_ok(&pid, 0.0f, 0.0f, 0.0f) == -0.0625f * s);
+    }
+}
+
 /* Feed-forward is added before the clamp and counts for anti-windup:
  * ff = 0.9, e = 0.2, Kp = 1: q = 1.1 > 1 already, so I stays 0 however long;
  * with ff gone the output is 0.2 + Ki h e = 0.2 + 0.02. */
@@ -439,6 +550,15 @@ static void bumpless_transfer_limits(void **state)
     /* An output beyond the clamp continues from the clamp. */
     assert_int_equal(hx_pid_bumpless(&pid, 7.0f, 0.5f, 0.4f, 0.0f), HX_OK);
     hx_assert_near(step_ok(&pid, 0.5f, 0.4f, 0.0f), 3.0, 1e-6);
+    /* ... and its integral is the one that holds the clamp, not one wound up
+     * towards 7: I[k-1] = 3 - Kp e - Ki h e = 2.7995, so I = 2.8 after the
+     * step, and with the error gone (y held, D = 0) u = I = 2.8.  From 7
+     * it would be I = 6.8 and u would stay at 3. */
+    hx_assert_near(pid.integral, 2.8, 1e-6);
+    hx_assert_near(step_ok(&pid, 0.4f, 0.4f, 0.0f), 2.8, 1e-6);
+    assert_int_equal(hx_pid_bumpless(&pid, -7.0f, 0.5f, 0.4f, 0.0f), HX_OK);
+    hx_assert_near(step_ok(&pid, 0.5f, 0.4f, 0.0f), -3.0, 1e-6);
+    hx_assert_near(pid.integral, -3.2, 1e-6); /* -3 - 0.2 */
 
     /* The integral this needs, 1.2 - 0.3 - 0.2 - 0.0005 = 0.6995, exceeds
      * integral_max = 0.5: the first output is 0.3 + 0.2 + 0.5 = 1.0. */
@@ -525,9 +645,13 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(first_step_has_no_derivative_spike),
     cmocka_unit_test(conditional_antiwindup_leaves_limit_at_once),
     cmocka_unit_test(conditional_antiwindup_lower_limit),
+    cmocka_unit_test(conditional_antiwindup_holds_integral_when_error_grows),
+    cmocka_unit_test(conditional_antiwindup_integrates_back_from_limit),
     cmocka_unit_test(naive_integrator_winds_up),
     cmocka_unit_test(integral_clamp_bounds_integral_term),
     cmocka_unit_test(back_calculation_tracks_limit),
+    cmocka_unit_test(back_calculation_lower_limit),
+    cmocka_unit_test(back_calculation_respects_integral_limits),
     cmocka_unit_test(feedforward_counts_for_saturation),
     cmocka_unit_test(bumpless_transfer_continues_output),
     cmocka_unit_test(bumpless_transfer_limits),

@@ -180,6 +180,116 @@ static void quaternion_matches_rotation(void **state)
     }
 }
 
+/* R = cos θ I + sin θ [n]x + (1 - cos θ) n nᵀ (Rodrigues), in double. */
+static hx_mat3 axis_angle(const double n[3], double th)
+{
+    const double c = cos(th), s = sin(th);
+    const double cross[3][3] = {{0, -n[2], n[1]}, {n[2], 0, -n[0]}, {-n[1], n[0], 0}};
+    hx_mat3 R;
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            R.m[i][j] = (float)((i == j ? c : 0.0) + s * cross[i][j] + (1.0 - c) * n[i] * n[j]);
+    return R;
+}
+
+/* The quaternion of θ about the unit axis n is (cos θ/2, sin θ/2 n), by
+ * definition.  The cases pick each of the four divisors of the conversion:
+ * the trace for small angles; for 120° (trace 0) the largest diagonal
+ * entry cos θ + n_i² (1 - cos θ) = -1/2 + 3/2 n_i², i.e. the axis component
+ * largest in magnitude, here ±6/7 along x, y or z in turn (negative, the
+ * divisor's sign makes w negative until the result is flipped to w >= 0);
+ * the same near a half turn (179°); and the half turns about x, y and z
+ * themselves, diag(1, -1, -1) and its permutations.  The axes (6, 2, 3)/7
+ * and the like are unit exactly, and their off-diagonal sums m_ij + m_ji =
+ * 2 n_i n_j (1 - cos θ) differ from the differences m_ij - m_ji =
+ * ±2 n_k sin θ, so a sum taken for a difference shows. */
+static void quaternion_every_branch(void **state)
+{
+    (void)state;
+    const double pi = 3.14159265358979323846;
+    const struct {
+        double n[3], th;
+    } cases[] = {
+        {{2.0 / 7, 3.0 / 7, 6.0 / 7}, pi / 3},
+        {{6.0 / 7, 2.0 / 7, 3.0 / 7}, 2 * pi / 3},
+        {{2.0 / 7, 6.0 / 7, 3.0 / 7}, 2 * pi / 3},
+        {{2.0 / 7, 3.0 / 7, 6.0 / 7}, 2 * pi / 3},
+        {{-6.0 / 7, 2.0 / 7, 3.0 / 7}, 2 * pi / 3},
+        {{2.0 / 7, -6.0 / 7, 3.0 / 7}, 2 * pi / 3},
+        {{3.0 / 7, 2.0 / 7, -6.0 / 7}, 2 * pi / 3},
+        {{6.0 / 7, -3.0 / 7, 2.0 / 7}, 179.0 * pi / 180},
+        {{-3.0 / 7, 6.0 / 7, 2.0 / 7}, 179.0 * pi / 180},
+        {{2.0 / 7, -3.0 / 7, 6.0 / 7}, 179.0 * pi / 180},
+        {{1, 0, 0}, pi},
+        {{0, 1, 0}, pi},
+        {{0, 0, 1}, pi},
+    };
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        const double *n = cases[k].n, th = cases[k].th;
+        double want[4] = {cos(th / 2), sin(th / 2) * n[0], sin(th / 2) * n[1], sin(th / 2) * n[2]};
+        hx_mat3 R = axis_angle(n, th);
+        float q[4];
+        hx_rot_to_quat(&R, q);
+        assert_true(q[0] >= 0.0f);
+        /* At a half turn w = 0 and q, -q both have w >= 0. */
+        double dot = 0.0;
+        for (int i = 0; i < 4; i++)
+            dot += q[i] * want[i];
+        double sign = fabs(want[0]) < 1e-12 && dot < 0.0 ? -1.0 : 1.0;
+        for (int i = 0; i < 4; i++)
+            hx_assert_near(q[i], sign * want[i], 1e-6);
+    }
+}
+
+/* At β = ±π/2 only one combination of α and γ is defined; the header sets
+ * γ = 0.  By hand, with cos β = 0: Rz(α) Ry(π/2) Rx(γ) has m01 = sin(γ - α)
+ * and m11 = cos(γ - α), so it is Rz(α - γ) Ry(π/2); Ry(-π/2) gives
+ * m01 = -sin(α + γ), m11 = cos(α + γ): Rz(α + γ) Ry(-π/2).  A step
+ * (1e-4 rad) off the lock the three angles are still all determined, and
+ * float keeps them to ~1e-7 there (cos β = 1e-4 is stored to 24 bits). */
+static void euler_at_and_near_gimbal_lock(void **state)
+{
+    (void)state;
+    const double half_pi = 1.57079632679489662;
+    const double a = 0.7, g = 0.3;
+    for (int sgn = -1; sgn <= 1; sgn += 2) {
+        dmat D = zyx(a, sgn * half_pi, g);
+        hx_mat3 R;
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++)
+                R.m[i][j] = (float)D.m[i][j];
+        float a2, b2, g2;
+        hx_rot_to_zyx(&R, &a2, &b2, &g2);
+        hx_assert_near(b2, sgn * half_pi, 1e-6);
+        hx_assert_near(g2, 0.0, 0.0);
+        hx_assert_near(a2, sgn > 0 ? a - g : a + g, 1e-6);
+
+        D = zyx(a, sgn * (half_pi - 1e-4), g);
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++)
+                R.m[i][j] = (float)D.m[i][j];
+        hx_rot_to_zyx(&R, &a2, &b2, &g2);
+        hx_assert_near(a2, a, 1e-5);
+        hx_assert_near(b2, sgn * (half_pi - 1e-4), 1e-5);
+        hx_assert_near(g2, g, 1e-5);
+    }
+}
+
+/* [-π, π): both ends map to -π (the float nearest π, as lib/ uses), and
+ * whole turns are removed. */
+static void angle_wrap_range(void **state)
+{
+    (void)state;
+    const float pi = 3.14159265358979f;
+    assert_true(hx_angle_wrap_pi(-pi) == -pi);
+    assert_true(hx_angle_wrap_pi(pi) == -pi);
+    assert_true(hx_angle_wrap_pi(0.0f) == 0.0f);
+    hx_assert_near(hx_angle_wrap_pi(0.5f + 2.0f * pi), 0.5, 1e-6);
+    hx_assert_near(hx_angle_wrap_pi(-0.5f - 4.0f * pi), -0.5, 2e-6);
+    hx_assert_near(hx_angle_wrap_pi(3.0f), 3.0, 0.0);
+    hx_assert_near(hx_angle_wrap_pi(3.5f), 3.5 - 2.0 * (double)pi, 1e-6);
+}
+
 static void off_centre_blue_marker(void **state)
 {
     (void)state;
@@ -206,6 +316,15 @@ static void degenerate_and_bad_input(void **state)
     collinear.p_mm[HX_MARKER_GREEN] = hx_vec3_make(80, 0, 300);
     collinear.p_mm[HX_MARKER_YELLOW] = hx_vec3_make(60, 0, 300); /* R, Y, G on y = 0 */
     assert_int_equal(hx_pose_from_markers(&cfg, &collinear, &r), HX_EDEGENERATE);
+    /* Blue 10 mm straight below red: blue->red is the plane's normal, so it
+     * has no direction within Π to take x from; likewise in the layout. */
+    hx_marker_set upright = s;
+    upright.p_mm[HX_MARKER_BLUE] = hx_vec3_sub(s.p_mm[HX_MARKER_RED], hx_vec3_make(0, 0, 10));
+    assert_int_equal(hx_pose_from_markers(&cfg, &upright, &r), HX_EDEGENERATE);
+    hx_pose_config upright_layout = cfg;
+    upright_layout.layout.p_plate_mm[HX_MARKER_BLUE] =
+        hx_vec3_add(cfg.layout.p_plate_mm[HX_MARKER_RED], hx_vec3_make(0, 0, 5));
+    assert_int_equal(hx_pose_from_markers(&upright_layout, &s, &r), HX_EDEGENERATE);
     hx_marker_set nan_set = s;
     nan_set.p_mm[HX_MARKER_RED].z = NAN;
     assert_int_equal(hx_pose_from_markers(&cfg, &nan_set, &r), HX_ENONFINITE);
@@ -239,6 +358,9 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(matches_paper_geometric_definitions),
     cmocka_unit_test(camera_to_robot_transform),
     cmocka_unit_test(quaternion_matches_rotation),
+    cmocka_unit_test(quaternion_every_branch),
+    cmocka_unit_test(euler_at_and_near_gimbal_lock),
+    cmocka_unit_test(angle_wrap_range),
     cmocka_unit_test(off_centre_blue_marker),
     cmocka_unit_test(degenerate_and_bad_input),
     cmocka_unit_test(euler_round_trip),
