@@ -65,12 +65,6 @@ static float unit_angle(hx_vec3 a, hx_vec3 b)
     return atan2f(hx_vec3_norm(hx_vec3_cross(a, b)), hx_vec3_dot(a, b));
 }
 
-static int pose_isfinite(const hx_pose *p)
-{
-    return isfinite(p->x_mm) && isfinite(p->y_mm) && isfinite(p->z_mm) &&
-           isfinite(p->alpha_rad) && isfinite(p->beta_rad) && isfinite(p->gamma_rad);
-}
-
 int hx_kin_check_geometry(const hx_kin_geometry *g)
 {
     if (g == NULL)
@@ -81,7 +75,7 @@ int hx_kin_check_geometry(const hx_kin_geometry *g)
     for (size_t k = 0; k < sizeof scalars / sizeof scalars[0]; k++)
         if (!isfinite(scalars[k]))
             return HX_ENONFINITE;
-    if (!pose_isfinite(&g->home))
+    if (!hx_pose_is_finite(&g->home))
         return HX_ENONFINITE;
     for (int i = 0; i < N; i++) {
         if (!isfinite(g->arm_azimuth_rad[i]) || !isfinite(g->theta_min_rad[i]) ||
@@ -387,7 +381,7 @@ static int solve_all(const hx_kin_geometry *g, const hx_pose *pose, arm_state st
     int rc = hx_kin_check_geometry(g);
     if (rc != HX_OK)
         return rc;
-    if (!pose_isfinite(pose))
+    if (!hx_pose_is_finite(pose))
         return HX_ENONFINITE;
     hx_mat3 R = hx_rot_from_zyx(pose->alpha_rad, pose->beta_rad, pose->gamma_rad);
     hx_vec3 p = hx_vec3_make(pose->x_mm, pose->y_mm, pose->z_mm);
@@ -613,7 +607,7 @@ int hx_kin_forward(const hx_kin_geometry *g, const hx_kin_config *cfg,
         return HX_EINVAL;
     if (guess == NULL)
         guess = &g->home;
-    if (!pose_isfinite(guess))
+    if (!hx_pose_is_finite(guess))
         return HX_ENONFINITE;
     for (int i = 0; i < N; i++)
         if (!isfinite(theta_rad[i]))

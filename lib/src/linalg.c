@@ -15,6 +15,25 @@
  * gap below 1e-5 of it is rounding rather than geometry. */
 #define RIGID_FIT_MIN_GAP 1e-5f
 
+/* A power of two that scales every float exactly (away from the
+ * subnormals): Jacobi and Horn's fit commute with it, so a problem scaled by
+ * it has exactly the scaled answer.  This is 1 when amax is in [lo, hi],
+ * which keeps ordinary inputs on the unscaled path, bit for bit and at no
+ * cost, and otherwise the 2^-e that brings amax to [0.5, 1), with e kept to
+ * [-125, 126] so that 2^-e and its inverse are normal floats. */
+static float pow2_scale(float amax, float lo, float hi)
+{
+    if (amax >= lo && amax <= hi)
+        return 1.0f;
+    int e;
+    (void)frexpf(amax, &e); /* amax = m 2^e, 0.5 <= m < 1 (e = 0 for 0) */
+    if (e > 126)
+        e = 126;
+    if (e < -125)
+        e = -125;
+    return ldexpf(1.0f, -e);
+}
+
 int hx_linalg_cholesky(const float *a, float *l, size_t n)
 {
     if (a == NULL || l == NULL || n == 0)
@@ -163,6 +182,19 @@ int hx_linalg_sym_eigen(float *a, size_t n, float *eigval, float *eigvec)
             return HX_ENONFINITE;
         amax = fmaxf(amax, fabsf(a[i]));
     }
+    /* Past ~1e19 the squares below overflow (and the off-diagonals would
+     * all be dropped as below an infinite floor); near FLT_MAX even the
+     * averaging and the rotations do; far below 1 they lose precision as
+     * subnormals.  So such a matrix is brought to entries near 1.  Within
+     * 2^+-32 nothing overflows for any n (the diagonal stays below n amax,
+     * Σ a² below n² 2^64), and tiny entries that scaling would flush, the
+     * diagonal's included, are kept. */
+    const float scale = pow2_scale(amax, 0x1p-32f, 0x1p32f);
+    if (scale != 1.0f) {
+        for (size_t i = 0; i < n * n; i++)
+            a[i] *= scale;
+        amax *= scale;
+    }
     for (size_t i = 0; i < n; i++) {
         for (size_t j = i + 1; j < n; j++) {
             float x = a[i * n + j], y = a[j * n + i];
@@ -214,6 +246,14 @@ int hx_linalg_sym_eigen(float *a, size_t n, float *eigval, float *eigvec)
 
     for (size_t i = 0; i < n; i++)
         eigval[i] = a[i * n + i];
+    if (scale != 1.0f) {
+        const float unscale = 1.0f / scale;
+        for (size_t i = 0; i < n; i++) {
+            eigval[i] *= unscale;
+            if (!isfinite(eigval[i]))
+                return HX_EINVAL; /* |eigenvalue| > FLT_MAX: no float answer */
+        }
+    }
     /* Selection sort, descending, carrying the eigenvector columns along. */
     for (size_t i = 0; i < n; i++) {
         size_t best = i;
@@ -308,38 +348,69 @@ hx_vec3 hx_linalg_mat3_to_rotvec(const hx_mat3 *R)
     return hx_vec3_scale(a, th);
 }
 
+/* max(m, |v.x|, |v.y|, |v.z|) for finite values, as plain comparisons (a
+ * single instruction each, where fmaxf may be a libm call). */
+static float abs_max(hx_vec3 v, float m)
+{
+    float x = fabsf(v.x), y = fabsf(v.y), z = fabsf(v.z);
+    m = x > m ? x : m;
+    m = y > m ? y : m;
+    return z > m ? z : m;
+}
+
 int hx_linalg_rigid_fit(const hx_vec3 *src, const hx_vec3 *dst, const float *weight,
                         size_t n, hx_xform *out)
 {
     if (src == NULL || dst == NULL || out == NULL)
         return HX_EINVAL;
-    float wsum = 0.0f;
     size_t used = 0;
-    hx_vec3 cs = hx_vec3_make(0.0f, 0.0f, 0.0f), cd = cs;
+    float wmax = 0.0f, cmax = 0.0f;
     for (size_t i = 0; i < n; i++) {
         float w = weight != NULL ? weight[i] : 1.0f;
         if (!isfinite(w) || !hx_vec3_isfinite(src[i]) || !hx_vec3_isfinite(dst[i]))
             return HX_ENONFINITE;
         if (w < 0.0f)
             return HX_EINVAL;
-        if (w > 0.0f)
+        if (w > 0.0f) {
             used++;
-        wsum += w;
-        cs = hx_vec3_add(cs, hx_vec3_scale(src[i], w));
-        cd = hx_vec3_add(cd, hx_vec3_scale(dst[i], w));
+            wmax = w > wmax ? w : wmax;
+            cmax = abs_max(dst[i], abs_max(src[i], cmax));
+        }
     }
     if (used < 3)
         return HX_EDEGENERATE;
+    /* Only the weights' ratios matter, and the rotation does not depend on
+     * the unit of length, so both may be scaled by powers of two.  Unscaled,
+     * the sums of w p q below overflow with weights of 1e16 or a set that
+     * spans 1e10 mm (and are subnormal with tiny ones).  Weights within
+     * 2^+-32 and coordinates within 2^+-16 mm are left alone: each term is
+     * then below 2^32 (2^17)^2 and no n that fits in memory overflows the
+     * sums.  Others are brought to [0.5, 1). */
+    const float ws = pow2_scale(wmax, 0x1p-32f, 0x1p32f);
+    const float cscale = pow2_scale(cmax, 0x1p-16f, 0x1p16f);
+    float wsum = 0.0f;
+    hx_vec3 cs = hx_vec3_make(0.0f, 0.0f, 0.0f), cd = cs;
+    for (size_t i = 0; i < n; i++) {
+        /* A weight of 0 (or one that underflows) may go with coordinates
+         * that the scaling would overflow. */
+        float w = (weight != NULL ? weight[i] : 1.0f) * ws;
+        if (w == 0.0f)
+            continue;
+        wsum += w;
+        cs = hx_vec3_add(cs, hx_vec3_scale(hx_vec3_scale(src[i], cscale), w));
+        cd = hx_vec3_add(cd, hx_vec3_scale(hx_vec3_scale(dst[i], cscale), w));
+    }
     cs = hx_vec3_scale(cs, 1.0f / wsum);
     cd = hx_vec3_scale(cd, 1.0f / wsum);
 
     /* Weighted cross-covariance S[a][b] = sum w (src - cs)_a (dst - cd)_b. */
     float S[3][3] = {{0.0f}};
     for (size_t i = 0; i < n; i++) {
-        float w = weight != NULL ? weight[i] : 1.0f;
+        float w = (weight != NULL ? weight[i] : 1.0f) * ws;
         if (w == 0.0f)
             continue;
-        hx_vec3 p = hx_vec3_sub(src[i], cs), q = hx_vec3_sub(dst[i], cd);
+        hx_vec3 p = hx_vec3_sub(hx_vec3_scale(src[i], cscale), cs),
+                q = hx_vec3_sub(hx_vec3_scale(dst[i], cscale), cd);
         float pa[3] = {p.x, p.y, p.z}, qa[3] = {q.x, q.y, q.z};
         for (int r = 0; r < 3; r++)
             for (int c = 0; c < 3; c++)
@@ -372,7 +443,10 @@ int hx_linalg_rigid_fit(const hx_vec3 *src, const hx_vec3 *dst, const float *wei
                    2.0f * (qy * qz - q0 * qx)},
                   {2.0f * (qz * qx - q0 * qy), 2.0f * (qz * qy + q0 * qx),
                    q0 * q0 - qx * qx - qy * qy + qz * qz}}};
+    hx_vec3 t = hx_vec3_scale(hx_vec3_sub(cd, hx_mat3_mul_vec(&R, cs)), 1.0f / cscale);
+    if (!hx_vec3_isfinite(t))
+        return HX_EINVAL; /* |t| > FLT_MAX: no float answer */
     out->R = R;
-    out->t = hx_vec3_sub(cd, hx_mat3_mul_vec(&R, cs));
+    out->t = t;
     return HX_OK;
 }

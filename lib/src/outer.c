@@ -2,6 +2,7 @@
 
 #include "hexavis/status.h"
 
+#include <float.h>
 #include <math.h>
 #include <stddef.h>
 
@@ -49,12 +50,6 @@ void hx_outer_reset(hx_outer *o)
 
 void hx_outer_target(hx_outer *o) { o->iterations = 0; }
 
-static bool pose_finite(const hx_pose *p)
-{
-    return isfinite(p->x_mm) && isfinite(p->y_mm) && isfinite(p->z_mm) &&
-           isfinite(p->alpha_rad) && isfinite(p->beta_rad) && isfinite(p->gamma_rad);
-}
-
 static float clip(float v, float limit, bool *clipped)
 {
     if (v > limit) {
@@ -68,10 +63,27 @@ static float clip(float v, float limit, bool *clipped)
     return v;
 }
 
+/* |(x, y, z)|, also where the sum of squares would overflow (a component
+ * past ~1.8e19) or underflow; infinite only when the length itself is past
+ * FLT_MAX.  Ordinary lengths take the plain formula, bit for bit. */
+static float norm3(float x, float y, float z)
+{
+    float n2 = x * x + y * y + z * z;
+    if (isfinite(n2) && n2 >= FLT_MIN)
+        return sqrtf(n2);
+    float m = fmaxf(fabsf(x), fmaxf(fabsf(y), fabsf(z)));
+    if (m == 0.0f)
+        return 0.0f;
+    x /= m;
+    y /= m;
+    z /= m;
+    return m * sqrtf(x * x + y * y + z * z);
+}
+
 /* Scales (x, y, z) down to a length of at most limit. */
 static void clip_norm(float *x, float *y, float *z, float limit, bool *clipped)
 {
-    float n = sqrtf(*x * *x + *y * *y + *z * *z);
+    float n = norm3(*x, *y, *z);
     if (n > limit) {
         float s = limit / n;
         *x *= s;
@@ -86,7 +98,7 @@ int hx_outer_update(hx_outer *o, const hx_pose *desired, const hx_pose *measured
 {
     if (o == NULL || desired == NULL || measured == NULL)
         return HX_EINVAL;
-    if (!pose_finite(desired) || !pose_finite(measured))
+    if (!hx_pose_is_finite(desired) || !hx_pose_is_finite(measured))
         return HX_ENONFINITE;
     hx_outer_step s;
     s.error.x_mm = desired->x_mm - measured->x_mm;
@@ -95,8 +107,12 @@ int hx_outer_update(hx_outer *o, const hx_pose *desired, const hx_pose *measured
     s.error.alpha_rad = hx_angle_wrap_pi(desired->alpha_rad - measured->alpha_rad);
     s.error.beta_rad = hx_angle_wrap_pi(desired->beta_rad - measured->beta_rad);
     s.error.gamma_rad = hx_angle_wrap_pi(desired->gamma_rad - measured->gamma_rad);
-    s.error_mm = sqrtf(s.error.x_mm * s.error.x_mm + s.error.y_mm * s.error.y_mm +
-                       s.error.z_mm * s.error.z_mm);
+    s.error_mm = norm3(s.error.x_mm, s.error.y_mm, s.error.z_mm);
+    /* Finite poses can still be too far apart for a float to hold the
+     * difference (a coordinate or an angle ~1e38 either way); that would
+     * put an infinity or a NaN into the offset for good. */
+    if (!hx_pose_is_finite(&s.error) || !isfinite(s.error_mm))
+        return HX_EINVAL;
     s.error_rad = fmaxf(fabsf(s.error.alpha_rad),
                         fmaxf(fabsf(s.error.beta_rad), fabsf(s.error.gamma_rad)));
     s.converged = s.error_mm <= o->cfg.tol_mm && s.error_rad <= o->cfg.tol_rad;

@@ -13,6 +13,12 @@ hx_pose_config hx_pose_default_config(void)
     return cfg;
 }
 
+bool hx_pose_is_finite(const hx_pose *p)
+{
+    return isfinite(p->x_mm) && isfinite(p->y_mm) && isfinite(p->z_mm) &&
+           isfinite(p->alpha_rad) && isfinite(p->beta_rad) && isfinite(p->gamma_rad);
+}
+
 hx_mat3 hx_rot_from_zyx(float alpha_rad, float beta_rad, float gamma_rad)
 {
     float ca = cosf(alpha_rad), sa = sinf(alpha_rad);

@@ -33,8 +33,9 @@ hx_rigid_config hx_rigid_default_config(void)
  * second order but with the plate's whole image size (~50 px) behind it;
  * with 0.3 px residuals the neglected term is comparable to JᵀJ in the tilt
  * directions, and measured Gauss-Newton overshoots and oscillates there
- * (8 iterations on average, 7 % still unconverged after 20).  With the
- * exact Hessian the method converges quadratically. */
+ * (this solver without its Newton step: 5.7 iterations on average on the
+ * default scenes, 5 % still unconverged after 20).  With the exact Hessian
+ * the method converges quadratically (3.9, none). */
 typedef struct local_model {
     float jtj[NPAR * NPAR];
     float hess[NPAR * NPAR];

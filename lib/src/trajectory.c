@@ -3,6 +3,7 @@
 #include "hexavis/status.h"
 
 #include <math.h>
+#include <stdbool.h>
 #include <stddef.h>
 
 #define PI_F 3.14159265358979f
@@ -21,23 +22,41 @@ hx_traj_config hx_traj_default_config(const hx_pose *centre)
 
 int hx_traj_sweep(const hx_traj_config *cfg, int k, hx_pose *out)
 {
-    if (cfg == NULL || out == NULL || cfg->sweep_count < 2 || k < 0 || k >= cfg->sweep_count)
+    if (cfg == NULL || out == NULL)
         return HX_EINVAL;
-    *out = cfg->centre;
-    out->z_mm = cfg->centre.z_mm - cfg->sweep_half_mm +
-                2.0f * cfg->sweep_half_mm * (float)k / (float)(cfg->sweep_count - 1);
+    if (!hx_pose_is_finite(&cfg->centre) || !isfinite(cfg->sweep_half_mm))
+        return HX_ENONFINITE;
+    if (!(cfg->sweep_half_mm >= 0.0f) || cfg->sweep_count < 2 || k < 0 ||
+        k >= cfg->sweep_count)
+        return HX_EINVAL;
+    hx_pose p = cfg->centre;
+    p.z_mm = cfg->centre.z_mm - cfg->sweep_half_mm +
+             2.0f * cfg->sweep_half_mm * (float)k / (float)(cfg->sweep_count - 1);
+    /* Finite settings can still be too large for a float pose. */
+    if (!isfinite(p.z_mm))
+        return HX_EINVAL;
+    *out = p;
     return HX_OK;
 }
 
 int hx_traj_helix(const hx_traj_config *cfg, float u, hx_pose *out)
 {
-    if (cfg == NULL || out == NULL || !(u >= 0.0f && u <= 1.0f))
+    if (cfg == NULL || out == NULL)
+        return HX_EINVAL;
+    if (!isfinite(u) || !hx_pose_is_finite(&cfg->centre) || !isfinite(cfg->helix_radius_mm) ||
+        !isfinite(cfg->helix_height_mm) || !isfinite(cfg->helix_turns))
+        return HX_ENONFINITE;
+    if (!(u >= 0.0f && u <= 1.0f) || !(cfg->helix_radius_mm >= 0.0f) ||
+        !(cfg->helix_height_mm >= 0.0f) || !(cfg->helix_turns >= 0.0f))
         return HX_EINVAL;
     float a = 2.0f * PI_F * cfg->helix_turns * u;
-    *out = cfg->centre;
-    out->x_mm = cfg->centre.x_mm + cfg->helix_radius_mm * cosf(a);
-    out->y_mm = cfg->centre.y_mm + cfg->helix_radius_mm * sinf(a);
-    out->z_mm = cfg->centre.z_mm + cfg->helix_height_mm * (u - 0.5f);
+    hx_pose p = cfg->centre;
+    p.x_mm = cfg->centre.x_mm + cfg->helix_radius_mm * cosf(a);
+    p.y_mm = cfg->centre.y_mm + cfg->helix_radius_mm * sinf(a);
+    p.z_mm = cfg->centre.z_mm + cfg->helix_height_mm * (u - 0.5f);
+    if (!hx_pose_is_finite(&p))
+        return HX_EINVAL;
+    *out = p;
     return HX_OK;
 }
 
@@ -49,22 +68,30 @@ float hx_traj_quintic(float tau)
 
 int hx_traj_p2p(const hx_pose *a, const hx_pose *b, float duration_s, float t_s, hx_pose *out)
 {
-    if (a == NULL || b == NULL || out == NULL || !(duration_s > 0.0f))
+    if (a == NULL || b == NULL || out == NULL)
+        return HX_EINVAL;
+    if (!isfinite(t_s) || !isfinite(duration_s) || !hx_pose_is_finite(a) || !hx_pose_is_finite(b))
+        return HX_ENONFINITE;
+    if (!(duration_s > 0.0f))
         return HX_EINVAL;
     float v[6] = {a->x_mm, a->y_mm, a->z_mm, a->alpha_rad, a->beta_rad, a->gamma_rad};
     float w[6] = {b->x_mm, b->y_mm, b->z_mm, b->alpha_rad, b->beta_rad, b->gamma_rad};
-    if (!isfinite(t_s) || !isfinite(duration_s))
-        return HX_ENONFINITE;
-    for (int i = 0; i < 6; i++)
-        if (!isfinite(v[i]) || !isfinite(w[i]))
-            return HX_ENONFINITE;
     float s = hx_traj_quintic(t_s / duration_s);
     float r[6];
     for (int i = 0; i < 6; i++) {
         float d = w[i] - v[i];
-        if (i >= 3)
-            d = hx_angle_wrap_pi(d);
-        r[i] = v[i] + s * d;
+        if (isfinite(d)) {
+            if (i >= 3)
+                d = hx_angle_wrap_pi(d);
+            r[i] = v[i] + s * d;
+        } else {
+            /* Ends ~1e38 either side of 0: their difference overflows, but
+             * the blend of the two cannot (for angles that large, the short
+             * way round means nothing: a float step there is ~1e31 rad). */
+            r[i] = (1.0f - s) * v[i] + s * w[i];
+        }
+        if (!isfinite(r[i]))
+            return HX_EINVAL; /* only within rounding of FLT_MAX */
     }
     out->x_mm = r[0];
     out->y_mm = r[1];

@@ -280,6 +280,53 @@ static void eigen_6x6_repeated(void **state)
     }
 }
 
+/* Far from 1 in scale, where Σ a² overflows (entries past ~1.3e19) or the
+ * entries are tiny: the spectrum scales with the matrix, so the expected
+ * values are the hand-worked ones scaled. */
+static void eigen_any_finite_scale(void **state)
+{
+    (void)state;
+    /* [[0,b],[b,0]]: eigenvalues ±b, vectors (1,1)/√2 and (1,-1)/√2. */
+    const float bs[4] = {2e19f, 1e30f, 1e-30f, 1e-40f};
+    for (int k = 0; k < 4; k++) {
+        float b = bs[k], A[4] = {0, b, b, 0}, lam[2], V[4];
+        assert_int_equal(hx_linalg_sym_eigen(A, 2, lam, V), HX_OK);
+        hx_assert_near(lam[0] / b, 1.0, 1e-6);
+        hx_assert_near(lam[1] / b, -1.0, 1e-6);
+        hx_assert_near(V[0], 0.70710678, 1e-6);
+        hx_assert_near(V[2], 0.70710678, 1e-6);
+        hx_assert_near(V[1], 0.70710678, 1e-6);
+        hx_assert_near(V[3], -0.70710678, 1e-6);
+    }
+    /* [[a,b],[b,a]] has a ± b: 3e38 still fits in a float ... */
+    float near_max[4] = {1e38f, 2e38f, 2e38f, 1e38f}, lam[3], V[9];
+    assert_int_equal(hx_linalg_sym_eigen(near_max, 2, lam, V), HX_OK);
+    hx_assert_near(lam[0] / 3e38, 1.0, 1e-6);
+    hx_assert_near(lam[1] / 1e38, -1.0, 1e-6);
+    /* ... 4e38 does not. */
+    float over[4] = {2e38f, 2e38f, 2e38f, 2e38f};
+    assert_int_equal(hx_linalg_sym_eigen(over, 2, lam, V), HX_EINVAL);
+    /* The 3 x 3 of eigen_3x3_constructed, scaled up and down. */
+    hx_mat3 Q = hx_rot_from_zyx(0.4f, -0.3f, 1.1f);
+    const float d[3] = {2.0f, -1.0f, 5.0f};
+    const float scales[3] = {1e36f, 3e20f, 1e-35f};
+    for (int k = 0; k < 3; k++) {
+        float ds[3] = {d[0] * scales[k], d[1] * scales[k], d[2] * scales[k]}, A[9];
+        make_sym(&Q.m[0][0], ds, 3, A);
+        assert_int_equal(hx_linalg_sym_eigen(A, 3, lam, V), HX_OK);
+        hx_assert_near(lam[0] / scales[k], 5.0, 5e-6);
+        hx_assert_near(lam[1] / scales[k], 2.0, 5e-6);
+        hx_assert_near(lam[2] / scales[k], -1.0, 5e-6);
+        const int src_col[3] = {2, 0, 1};
+        for (int c = 0; c < 3; c++) {
+            double dot = 0.0;
+            for (int r = 0; r < 3; r++)
+                dot += (double)V[r * 3 + c] * Q.m[r][src_col[c]];
+            hx_assert_near(fabs(dot), 1.0, 1e-6);
+        }
+    }
+}
+
 static void eigen_rejects_bad_input(void **state)
 {
     (void)state;
@@ -544,6 +591,64 @@ static void rigid_fit_degenerate(void **state)
     assert_xform_near(&got, &I, 1e-5, 1e-3);
 }
 
+/* Only the weights' ratios matter and the rotation does not depend on the
+ * unit of length: weights and sets of any finite size give the transform
+ * the points were made with (unscaled, the sums overflow from weights of
+ * ~1e16 or extents of ~1e10 mm, and underflow for tiny ones). */
+static void rigid_fit_any_finite_scale(void **state)
+{
+    (void)state;
+    const hx_xform T = test_xform(0.7f, -0.4f, 0.25f, hx_vec3_make(15, -30, 600));
+    hx_vec3 dst[7];
+    for (int i = 0; i < 6; i++)
+        dst[i] = hx_xform_apply(&T, CLOUD[i]);
+    const float ws[5] = {1e16f, 1e17f, 1e38f, 1e-30f, 1e-44f};
+    for (int k = 0; k < 5; k++) {
+        const float w[6] = {ws[k], ws[k], 2.0f * ws[k], ws[k], ws[k], ws[k]};
+        hx_xform got;
+        assert_int_equal(hx_linalg_rigid_fit(CLOUD, dst, w, 6, &got), HX_OK);
+        assert_xform_near(&got, &T, 1e-5, 1e-3);
+    }
+    /* The cloud and the translation scaled by f: the same rotation and f
+     * times the translation, to the tolerances above relative to f. */
+    const float fs[4] = {1e8f, 1e34f, 1e-20f, 1e-33f};
+    for (int k = 0; k < 4; k++) {
+        float f = fs[k];
+        hx_xform Tf = T;
+        Tf.t = hx_vec3_scale(T.t, f);
+        hx_vec3 src[7];
+        for (int i = 0; i < 6; i++) {
+            src[i] = hx_vec3_scale(CLOUD[i], f);
+            dst[i] = hx_xform_apply(&Tf, src[i]);
+        }
+        /* A weight-0 point stays out, even one of a size the scaling of
+         * the others would overflow. */
+        src[6] = hx_vec3_make(3e38f, -3e38f, 3e38f);
+        dst[6] = hx_vec3_make(-3e38f, 3e38f, 1.0f);
+        const float w[7] = {1, 1, 1, 1, 1, 1, 0};
+        hx_xform got;
+        assert_int_equal(hx_linalg_rigid_fit(src, dst, NULL, 6, &got), HX_OK);
+        Tf.t = hx_vec3_scale(Tf.t, 1.0f / f);
+        got.t = hx_vec3_scale(got.t, 1.0f / f);
+        assert_xform_near(&got, &Tf, 1e-5, 1e-3);
+        assert_int_equal(hx_linalg_rigid_fit(src, dst, w, 7, &got), HX_OK);
+        got.t = hx_vec3_scale(got.t, 1.0f / f);
+        assert_xform_near(&got, &Tf, 1e-5, 1e-3);
+    }
+    /* A translation of 4e38 mm along x has no float: the points about
+     * x = -3e38 go to about x = 1e38, unrotated. */
+    hx_vec3 src[6];
+    for (int i = 0; i < 6; i++) {
+        hx_vec3 o = hx_vec3_scale(CLOUD[i], 1e35f);
+        src[i] = hx_vec3_add(hx_vec3_make(-3e38f, 0, 0), o);
+        dst[i] = hx_vec3_add(hx_vec3_make(1e38f, 0, 0), o);
+    }
+    hx_xform got = hx_xform_identity();
+    assert_int_equal(hx_linalg_rigid_fit(src, dst, NULL, 6, &got), HX_EINVAL);
+    const hx_xform I = hx_xform_identity();
+    assert_xform_near(&got, &I, 0.0, 0.0); /* untouched */
+}
+
 static void rigid_fit_rejects_bad_arguments(void **state)
 {
     (void)state;
@@ -573,6 +678,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(eigen_2x2_by_hand),
     cmocka_unit_test(eigen_diagonal_sorted_and_signed),
     cmocka_unit_test(eigen_6x6_repeated),
+    cmocka_unit_test(eigen_any_finite_scale),
     cmocka_unit_test(eigen_rejects_bad_input),
     cmocka_unit_test(rotvec_maps_by_hand),
     cmocka_unit_test(rotvec_round_trip),
@@ -580,6 +686,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(rigid_fit_weights),
     cmocka_unit_test(rigid_fit_always_proper),
     cmocka_unit_test(rigid_fit_degenerate),
+    cmocka_unit_test(rigid_fit_any_finite_scale),
     cmocka_unit_test(rigid_fit_rejects_bad_arguments),
 };
 

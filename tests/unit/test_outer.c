@@ -8,6 +8,7 @@
 #include "hexavis/status.h"
 
 #include <math.h>
+#include <string.h>
 
 static const double DEG = 0.017453292519943295;
 
@@ -135,6 +136,59 @@ static void converges_on_a_biased_plant(void **state)
     hx_assert_near(o.offset.y_mm, -1.2, 0.05);
 }
 
+/* max_iterations (4 by default) counts updates since hx_outer_target():
+ * the fourth unconverged one is the last, and a new target starts again. */
+static void iterations_count_per_target(void **state)
+{
+    (void)state;
+    hx_outer o = make(0.1f); /* a small gain: 1 mm stays far outside 0.05 */
+    hx_pose d = pose(0, 0, 220, 0, 0, 0), m = pose(1, 0, 220, 0, 0, 0);
+    hx_outer_step s;
+    for (int k = 1; k <= 4; k++) {
+        assert_int_equal(hx_outer_update(&o, &d, &m, &s), HX_OK);
+        assert_int_equal(o.iterations, k);
+        assert_int_equal(s.exhausted, k == 4);
+    }
+    hx_outer_target(&o);
+    assert_int_equal(o.iterations, 0);
+    assert_int_equal(hx_outer_update(&o, &d, &m, &s), HX_OK);
+    assert_false(s.exhausted);
+    /* the offset was kept across the target: five steps of 0.1 x -1 mm */
+    hx_assert_near(o.offset.x_mm, -0.5, 1e-5);
+}
+
+/* Each angle on its own: 0.1 deg (tolerance 0.06) is not converged even
+ * with the position exact; a 1 deg error steps 0.5 deg (max_step_rad) and
+ * the offset stops at 2 deg (max_offset_rad), for every angle. */
+static void every_angle_has_its_tolerance_and_bounds(void **state)
+{
+    (void)state;
+    const hx_pose d = pose(0, 0, 220, 0, 0, 0);
+    for (int axis = 0; axis < 3; axis++) {
+        hx_outer o = make(1.0f);
+        hx_pose m = d;
+        float *angle = axis == 0 ? &m.alpha_rad : axis == 1 ? &m.beta_rad : &m.gamma_rad;
+        const float *off = axis == 0   ? &o.offset.alpha_rad
+                           : axis == 1 ? &o.offset.beta_rad
+                                       : &o.offset.gamma_rad;
+        hx_outer_step s;
+        *angle = (float)(0.1 * DEG);
+        assert_int_equal(hx_outer_update(&o, &d, &m, &s), HX_OK);
+        assert_false(s.converged);
+        hx_assert_near(s.error_rad, 0.1 * DEG, 1e-7);
+        hx_assert_near(*off, -0.1 * DEG, 1e-7);
+        hx_outer_reset(&o);
+        *angle = (float)(-1.0 * DEG);
+        assert_int_equal(hx_outer_update(&o, &d, &m, &s), HX_OK);
+        assert_true(s.step_clipped);
+        hx_assert_near(*off, 0.5 * DEG, 1e-7);
+        for (int i = 0; i < 6; i++)
+            assert_int_equal(hx_outer_update(&o, &d, &m, &s), HX_OK);
+        assert_true(s.offset_clipped);
+        hx_assert_near(*off, 2.0 * DEG, 1e-7);
+    }
+}
+
 static void bad_input_changes_nothing(void **state)
 {
     (void)state;
@@ -156,13 +210,58 @@ static void bad_input_changes_nothing(void **state)
     assert_int_equal(hx_outer_init(&o, &c), HX_ENONFINITE);
 }
 
+/* Errors whose squares overflow a float are still measured and stepped
+ * along: |(3e19, -4e19, 0)| = 5e19 by hand, and the step is that direction
+ * at max_step_mm = 2, (1.2, -1.6, 0). */
+static void huge_error_is_clipped_not_lost(void **state)
+{
+    (void)state;
+    hx_outer o = make(0.6f);
+    hx_pose d = pose(3e19f, -4e19f, 220, 0, 0, 0), m = pose(0, 0, 220, 0, 0, 0);
+    hx_outer_step s;
+    assert_int_equal(hx_outer_update(&o, &d, &m, &s), HX_OK);
+    hx_assert_near(s.error_mm / 5e19, 1.0, 1e-6);
+    assert_true(s.step_clipped);
+    hx_assert_near(o.offset.x_mm, 1.2, 1e-5);
+    hx_assert_near(o.offset.y_mm, -1.6, 1e-5);
+    hx_assert_near(o.offset.z_mm, 0.0, 0.0);
+}
+
+/* Finite poses whose difference a float cannot hold are refused, and the
+ * loop is left as it was. */
+static void unrepresentable_error_changes_nothing(void **state)
+{
+    (void)state;
+    hx_outer o = make(0.6f);
+    hx_pose d0 = pose(0, 0, 220, 0, 0, 0), m0 = pose(1, 0, 220, 0, 0, 0);
+    assert_int_equal(hx_outer_update(&o, &d0, &m0, NULL), HX_OK);
+    const hx_outer before = o;
+    hx_pose d[3] = {pose(3e38f, 0, 220, 0, 0, 0), pose(0, 0, 220, 0, 0, 0),
+                    pose(2.5e38f, 2.5e38f, 0, 0, 0, 0)};
+    hx_pose m[3] = {pose(-3e38f, 0, 220, 0, 0, 0), pose(0, 0, 220, 0, 0, 0),
+                    pose(0, 0, 0, 0, 0, 0)};
+    d[1].beta_rad = 3e38f; /* and an angle difference past FLT_MAX */
+    m[1].beta_rad = -3e38f;
+    for (int k = 0; k < 3; k++) {
+        hx_outer_step s;
+        s.error_mm = -1.0f;
+        assert_int_equal(hx_outer_update(&o, &d[k], &m[k], &s), HX_EINVAL);
+        assert_true(s.error_mm == -1.0f); /* not written */
+        assert_true(memcmp(&o, &before, sizeof o) == 0);
+    }
+}
+
 static const struct CMUnitTest tests[] = {
     cmocka_unit_test(step_is_gain_times_error),
     cmocka_unit_test(steps_and_offset_are_bounded),
     cmocka_unit_test(within_tolerance_leaves_offset),
     cmocka_unit_test(angle_errors_wrap),
     cmocka_unit_test(converges_on_a_biased_plant),
+    cmocka_unit_test(iterations_count_per_target),
+    cmocka_unit_test(every_angle_has_its_tolerance_and_bounds),
     cmocka_unit_test(bad_input_changes_nothing),
+    cmocka_unit_test(huge_error_is_clipped_not_lost),
+    cmocka_unit_test(unrepresentable_error_changes_nothing),
 };
 
 HX_TEST_MAIN("outer", tests)

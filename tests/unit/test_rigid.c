@@ -178,9 +178,38 @@ static void reduces_error_on_default_scenes(void **state)
     print_stats("default scenes", &st);
     assert_true(st.fit_mm < 0.95 * st.raw_mm);
     assert_true(st.fit_blue_mm < 0.95 * st.raw_blue_mm);
-    /* Newton converges in ~4 (measured 3.9, at most 13); Gauss-Newton, or a
-     * wrong Hessian, needs about twice that and sometimes more than 20. */
+    /* Newton converges in ~4 (measured 3.9, at most 13); Gauss-Newton (the
+     * solver without its Newton step) needs 5.7 where it converges and
+     * leaves 5 % unconverged after 20. */
     assert_true(st.mean_iterations < 5.0);
+}
+
+/* lm_lambda = 0 is undamped Newton, not Gauss-Newton: on the default
+ * scenes it converges everywhere, about as fast as the default damping
+ * (measured 3.9 iterations on average either way; Gauss-Newton alone 5.7,
+ * with 5 % unconverged after 20), and to the same minimum. */
+static void undamped_start_is_newton(void **state)
+{
+    (void)state;
+    hx_marker_layout lay = hx_marker_default_layout();
+    scene_config sc = scene_default_config();
+    hx_rigid_config def = hx_rigid_default_config(), zero = def;
+    zero.lm_lambda = 0.0f;
+    double iterations = 0.0;
+    const int n = 300;
+    for (uint64_t seed = 1; seed <= (uint64_t)n; seed++) {
+        scene s;
+        draw_scene(&sc, &lay, seed, &s);
+        hx_rigid_result a, b;
+        assert_int_equal(hx_rigid_solve(&def, &s.calib_rig, &lay, s.obs, &a), HX_OK);
+        assert_int_equal(hx_rigid_solve(&zero, &s.calib_rig, &lay, s.obs, &b), HX_OK);
+        iterations += b.iterations;
+        /* Both stop within a few step tolerances of the minimum. */
+        for (int i = 0; i < HX_MARKER_COUNT; i++)
+            hx_assert_near(hx_vec3_dist(a.markers.p_mm[i], b.markers.p_mm[i]), 0.0, 1e-2);
+    }
+    printf("lm_lambda = 0: iterations %.2f\n", iterations / n);
+    assert_true(iterations / n < 5.0);
 }
 
 static void averages_pixel_noise(void **state)
@@ -425,6 +454,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(exact_recovery_without_noise),
     cmocka_unit_test(exact_recovery_general_layout),
     cmocka_unit_test(reduces_error_on_default_scenes),
+    cmocka_unit_test(undamped_start_is_newton),
     cmocka_unit_test(averages_pixel_noise),
     cmocka_unit_test(cannot_remove_calibration_error),
     cmocka_unit_test(answer_is_a_minimum),

@@ -6,6 +6,7 @@
 #include "hexavis/stereo.h"
 
 #include <math.h>
+#include <string.h>
 
 /* Section 4: D_c = 120 mm, f_x = 700 px, disparity 140 px. */
 static hx_stereo_rig paper_rig(void)
@@ -151,6 +152,59 @@ static void project_jacobian_matches_finite_differences(void **state)
     }
 }
 
+/* Finite image coordinates whose disparity, depth or position a float
+ * cannot hold: an error, never a point at the origin or at infinity. */
+static void unrepresentable_point_is_an_error(void **state)
+{
+    (void)state;
+    hx_stereo_rig rig = paper_rig();
+    const hx_vec3 untouched = {1.0f, 2.0f, 3.0f};
+    hx_vec3 p = untouched;
+    /* (2e38 - 320) - (-2e38 - 320) = 4e38 > FLT_MAX. */
+    hx_stereo_obs wide = {2e38f, 240.0f, -2e38f};
+    assert_int_equal(hx_stereo_triangulate(&rig, &wide, &p), HX_EDISPARITY);
+    /* A correction that takes a coordinate past FLT_MAX: u_l, then v_l. */
+    hx_stereo_obs obs = {3e38f, 240.0f, 250.0f}, d_ul = {1e38f, 0.0f, 0.0f};
+    assert_int_equal(hx_stereo_triangulate_corrected(&rig, &obs, &d_ul, &p), HX_EDISPARITY);
+    hx_stereo_obs obs_v = {390.0f, 3e38f, 250.0f}, d_vl = {0.0f, 1e38f, 0.0f};
+    assert_int_equal(hx_stereo_triangulate_corrected(&rig, &obs_v, &d_vl, &p),
+                     HX_EDISPARITY);
+    hx_stereo_obs d_nan = {0.0f, NAN, 0.0f};
+    assert_int_equal(hx_stereo_triangulate_corrected(&rig, &obs_v, &d_nan, &p),
+                     HX_ENONFINITE);
+    /* A finite depth with an x beyond FLT_MAX: baseline 1e35 mm, u_l - c_x
+     * = 2^30 px, disparity 128 px give X = 1e35 * 2^30 / 128 = 8.4e41 mm. */
+    hx_stereo_rig far = rig;
+    far.baseline_mm = 1e35f;
+    hx_stereo_obs off_axis = {320.0f + 0x1p30f, 240.0f, 320.0f + 0x1p30f - 128.0f};
+    assert_int_equal(hx_stereo_triangulate(&far, &off_axis, &p), HX_EDISPARITY);
+    assert_true(memcmp(&p, &untouched, sizeof p) == 0);
+    /* The same point on axis is fine: Z = 1e35 * 700 / 128. */
+    hx_stereo_obs on_axis = {320.0f + 64.0f, 240.0f, 320.0f - 64.0f};
+    assert_int_equal(hx_stereo_triangulate(&far, &on_axis, &p), HX_OK);
+    hx_assert_near(p.z / (1e35 * 700.0 / 128.0), 1.0, 1e-6);
+}
+
+/* Just in front of the camera plane the image coordinates (u_l = 700 X / Z
+ * + 320 = 7e40 px at Z = 1e-36 mm) or, further out, the Jacobian
+ * (700 X / Z^2 = 7e40 px/mm at Z = 1e-18 mm) overflow. */
+static void project_near_the_camera_plane(void **state)
+{
+    (void)state;
+    hx_stereo_rig rig = paper_rig();
+    const hx_stereo_obs untouched = {1.0f, 2.0f, 3.0f};
+    hx_stereo_obs o = untouched;
+    float jac[3][3];
+    hx_vec3 p = {100.0f, 50.0f, 1e-36f};
+    assert_int_equal(hx_stereo_project(&rig, &p, &o, NULL), HX_EDEGENERATE);
+    assert_true(memcmp(&o, &untouched, sizeof o) == 0);
+    p.z = 1e-18f;
+    assert_int_equal(hx_stereo_project(&rig, &p, &o, jac), HX_EDEGENERATE);
+    assert_true(memcmp(&o, &untouched, sizeof o) == 0);
+    assert_int_equal(hx_stereo_project(&rig, &p, &o, NULL), HX_OK);
+    hx_assert_near(o.ul_px / (700.0 * 100.0 / 1e-18), 1.0, 1e-6);
+}
+
 static const struct CMUnitTest tests[] = {
     cmocka_unit_test(paper_example_depth),
     cmocka_unit_test(paper_example_one_pixel_off),
@@ -160,6 +214,8 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(rig_validation),
     cmocka_unit_test(project_inverts_triangulate),
     cmocka_unit_test(project_jacobian_matches_finite_differences),
+    cmocka_unit_test(unrepresentable_point_is_an_error),
+    cmocka_unit_test(project_near_the_camera_plane),
 };
 
 HX_TEST_MAIN("stereo", tests)

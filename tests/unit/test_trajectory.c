@@ -6,6 +6,7 @@
 #include "hexavis/trajectory.h"
 
 #include <math.h>
+#include <string.h>
 
 static hx_pose home(void)
 {
@@ -49,7 +50,77 @@ static void helix_points(void **state)
     hx_assert_near(p.x_mm, 40.0, 1e-3);
     hx_assert_near(p.z_mm, 250.0, 1e-4);
     assert_int_equal(hx_traj_helix(&cfg, 1.5f, &p), HX_EINVAL);
-    assert_int_equal(hx_traj_helix(&cfg, NAN, &p), HX_EINVAL);
+    assert_int_equal(hx_traj_helix(&cfg, -0.1f, &p), HX_EINVAL);
+    assert_int_equal(hx_traj_helix(&cfg, NAN, &p), HX_ENONFINITE);
+}
+
+/* Settings are checked before use: non-finite ones are HX_ENONFINITE, ones
+ * outside their domain (or too large for a float pose) HX_EINVAL, and the
+ * output is untouched either way. */
+static void settings_are_checked(void **state)
+{
+    (void)state;
+    hx_pose c = home();
+    const hx_traj_config good = hx_traj_default_config(&c);
+    const hx_pose untouched = {1, 2, 3, 4, 5, 6};
+    hx_pose p = untouched;
+    hx_traj_config cfg = good;
+    cfg.helix_turns = NAN;
+    assert_int_equal(hx_traj_helix(&cfg, 0.5f, &p), HX_ENONFINITE);
+    assert_int_equal(hx_traj_sweep(&cfg, 3, &p), HX_OK); /* a setting it does not use */
+    p = untouched;
+    cfg = good;
+    cfg.sweep_half_mm = INFINITY;
+    assert_int_equal(hx_traj_sweep(&cfg, 3, &p), HX_ENONFINITE);
+    cfg = good;
+    cfg.helix_radius_mm = -INFINITY;
+    assert_int_equal(hx_traj_helix(&cfg, 0.5f, &p), HX_ENONFINITE);
+    cfg = good;
+    cfg.helix_height_mm = NAN;
+    assert_int_equal(hx_traj_helix(&cfg, 0.5f, &p), HX_ENONFINITE);
+    cfg = good;
+    cfg.centre.gamma_rad = NAN;
+    assert_int_equal(hx_traj_helix(&cfg, 0.5f, &p), HX_ENONFINITE);
+    assert_int_equal(hx_traj_sweep(&cfg, 3, &p), HX_ENONFINITE);
+    cfg = good;
+    cfg.sweep_half_mm = -1.0f;
+    assert_int_equal(hx_traj_sweep(&cfg, 3, &p), HX_EINVAL);
+    cfg = good;
+    cfg.helix_radius_mm = -1.0f;
+    assert_int_equal(hx_traj_helix(&cfg, 0.5f, &p), HX_EINVAL);
+    cfg = good;
+    cfg.helix_height_mm = -1.0f;
+    assert_int_equal(hx_traj_helix(&cfg, 0.5f, &p), HX_EINVAL);
+    cfg = good;
+    cfg.helix_turns = -1.0f;
+    assert_int_equal(hx_traj_helix(&cfg, 0.5f, &p), HX_EINVAL);
+    /* 2 * 3e38 overflows on the way to z. */
+    cfg = good;
+    cfg.sweep_half_mm = 3e38f;
+    assert_int_equal(hx_traj_sweep(&cfg, 0, &p), HX_EINVAL);
+    assert_int_equal(hx_traj_sweep(&cfg, 59, &p), HX_EINVAL);
+    /* x = 3e38 + 3e38 cos 0 has no float. */
+    cfg = good;
+    cfg.centre.x_mm = 3e38f;
+    cfg.helix_radius_mm = 3e38f;
+    assert_int_equal(hx_traj_helix(&cfg, 0.0f, &p), HX_EINVAL);
+    assert_true(memcmp(&p, &untouched, sizeof p) == 0);
+}
+
+/* Ends 6e38 mm apart: their difference overflows, the blend does not (the
+ * midpoint of -3e38 and 3e38 is 0, the ends are the ends). */
+static void point_to_point_far_apart(void **state)
+{
+    (void)state;
+    hx_pose a = {-3e38f, 0, 200, 0, 0, 3e38f}, b = {3e38f, 0, 200, 0, 0, -3e38f}, p;
+    assert_int_equal(hx_traj_p2p(&a, &b, 2.0f, 1.0f, &p), HX_OK);
+    hx_assert_near(p.x_mm, 0.0, 0.0);
+    hx_assert_near(p.gamma_rad, 0.0, 0.0);
+    hx_assert_near(p.z_mm, 200.0, 0.0);
+    assert_int_equal(hx_traj_p2p(&a, &b, 2.0f, 0.0f, &p), HX_OK);
+    assert_true(p.x_mm == -3e38f && p.gamma_rad == 3e38f);
+    assert_int_equal(hx_traj_p2p(&a, &b, 2.0f, 2.0f, &p), HX_OK);
+    assert_true(p.x_mm == 3e38f && p.gamma_rad == -3e38f);
 }
 
 static void quintic_profile(void **state)
@@ -83,6 +154,11 @@ static void point_to_point(void **state)
     hx_assert_near(p.z_mm, 240.0, 1e-4);
     assert_int_equal(hx_traj_p2p(&a, &b, 0.0f, 1.0f, &p), HX_EINVAL);
     assert_int_equal(hx_traj_p2p(&a, &b, 2.0f, NAN, &p), HX_ENONFINITE);
+    /* A non-finite duration is a non-finite input, not a domain error. */
+    assert_int_equal(hx_traj_p2p(&a, &b, NAN, 1.0f, &p), HX_ENONFINITE);
+    assert_int_equal(hx_traj_p2p(&a, &b, INFINITY, 1.0f, &p), HX_ENONFINITE);
+    assert_int_equal(hx_traj_p2p(&a, &b, -1.0f, 1.0f, &p), HX_EINVAL);
+    assert_int_equal(hx_traj_p2p(NULL, &b, 2.0f, 1.0f, &p), HX_EINVAL);
 }
 
 static const struct CMUnitTest tests[] = {
@@ -90,6 +166,8 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(helix_points),
     cmocka_unit_test(quintic_profile),
     cmocka_unit_test(point_to_point),
+    cmocka_unit_test(settings_are_checked),
+    cmocka_unit_test(point_to_point_far_apart),
 };
 
 HX_TEST_MAIN("trajectory", tests)

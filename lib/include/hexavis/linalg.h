@@ -84,9 +84,11 @@ int hx_linalg_spd_inverse(const float *a, float *inv, size_t n);
  *        rotations.
  *
  * Accurate to a few float ulps of the largest |eigenvalue|, repeated
- * eigenvalues included; eigenvectors of a repeated eigenvalue are an
- * arbitrary orthonormal basis of its eigenspace.  Each eigenvector's sign is
- * chosen so that its component of largest magnitude is positive.
+ * eigenvalues included, for entries of any finite size (a matrix whose
+ * largest |entry| is beyond 2^+-32 is worked on scaled by a power of two);
+ * eigenvectors of a repeated eigenvalue are an arbitrary orthonormal basis
+ * of its eigenspace.  Each eigenvector's sign is chosen so that its
+ * component of largest magnitude is positive.
  *
  * @param a      n x n symmetric, row-major; destroyed (used as the work
  *               matrix, it ends close to diagonal).  Both triangles are read
@@ -96,9 +98,13 @@ int hx_linalg_spd_inverse(const float *a, float *inv, size_t n);
  * @param eigvec NULL, or n x n receiving the unit eigenvectors as columns:
  *               column k (eigvec[i * n + k], i = 0..n-1) goes with eigval[k]
  * @retval HX_OK          eigval (and eigvec) written
- * @retval HX_EINVAL      a or eigval is NULL, n is 0, or a is not symmetric
+ * @retval HX_EINVAL      a or eigval is NULL, n is 0, a is not symmetric
  *                        (a mirrored pair differs by more than 1e-5 of the
- *                        largest |entry|; smaller differences are averaged)
+ *                        largest |entry|; smaller differences are averaged),
+ *                        or an eigenvalue is beyond FLT_MAX in magnitude, so
+ *                        that no float holds it (possible only with entries
+ *                        within a factor n of FLT_MAX); eigval and eigvec
+ *                        are then partly written
  * @retval HX_ENONFINITE  an entry is NaN or infinite
  * @retval HX_ENOCONVERGE 50 sweeps did not diagonalise a (not seen in
  *                        practice: each sweep squares the off-diagonal norm)
@@ -127,16 +133,21 @@ hx_vec3 hx_linalg_mat3_to_rotvec(const hx_mat3 *R);
  *
  * Finds the rotation R (a proper one, det +1, never a reflection) and
  * translation t that minimise sum_i w_i |dst_i - (R src_i + t)|^2, so that
- * hx_xform_apply(out, src_i) is close to dst_i.
+ * hx_xform_apply(out, src_i) is close to dst_i.  Weights and coordinates
+ * may have any finite size: both are scaled internally by powers of two,
+ * which changes nothing in the answer but keeps the sums from overflowing.
  *
  * @param src     n points, mm
  * @param dst     n points, mm
  * @param weight  n weights >= 0 (unitless; only their ratios matter), or
  *                NULL for all 1
  * @param n       the number of points
- * @param out     receives the transform
+ * @param out     receives the transform; untouched on error
  * @retval HX_OK          out written
- * @retval HX_EINVAL      src, dst or out is NULL, or a weight is negative
+ * @retval HX_EINVAL      src, dst or out is NULL, a weight is negative, or
+ *                        a coordinate of the translation is beyond FLT_MAX
+ *                        in magnitude, so that no float holds it (possible
+ *                        only with coordinates near FLT_MAX)
  * @retval HX_ENONFINITE  a coordinate or weight is NaN or infinite
  * @retval HX_EDEGENERATE the rotation is not unique: fewer than 3 points of
  *                        positive weight, the points of either set are

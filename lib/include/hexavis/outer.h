@@ -92,8 +92,12 @@ void hx_outer_target(hx_outer *o);
  * @param measured x_c from the cameras
  * @param step     NULL, or receives what was done
  * @retval HX_OK         offset updated (or left, when converged)
- * @retval HX_EINVAL     a pointer other than step is NULL
- * @retval HX_ENONFINITE a pose holds NaN or an infinity: nothing changed
+ * @retval HX_EINVAL     a pointer other than step is NULL, or the poses are
+ *                       too far apart for a float to hold their difference
+ *                       (a coordinate, an angle or |e_xyz| beyond FLT_MAX,
+ *                       ~3.4e38): nothing changed, step not written
+ * @retval HX_ENONFINITE a pose holds NaN or an infinity: nothing changed,
+ *                       step not written
  */
 int hx_outer_update(hx_outer *o, const hx_pose *desired, const hx_pose *measured,
                     hx_outer_step *step);

@@ -24,6 +24,8 @@
 #include "hexavis/markers.h"
 #include "hexavis/vec.h"
 
+#include <stdbool.h>
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -42,6 +44,9 @@ typedef struct hx_pose_config {
 } hx_pose_config;
 
 hx_pose_config hx_pose_default_config(void);
+
+/** @return true when all six fields of p are finite. */
+bool hx_pose_is_finite(const hx_pose *p);
 
 typedef struct hx_pose_result {
     hx_pose pose;

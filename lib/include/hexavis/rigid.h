@@ -18,11 +18,14 @@
  * started from Horn's fit of the layout to the triangulated raw points.  The
  * minimiser is a damped Newton method: Levenberg-Marquardt damping on the
  * exact Hessian of the squared residuals, with a Gauss-Newton step (JᵀJ)
- * where that Hessian is not positive definite.  Plain Gauss-Newton converges
- * badly here (8 iterations on average, 7 % unconverged after 20): the tilt
- * of a plate facing the cameras changes its image little to first order,
- * so the second-order term Gauss-Newton drops is as large as the one it
- * keeps.  With Gaussian pixel noise of equal
+ * where that Hessian is not positive definite or its step fails.  Gauss-
+ * Newton alone converges worse here: the tilt of a plate facing the
+ * cameras changes its image little to first order, so the second-order
+ * term Gauss-Newton drops is as large as the one it keeps.  Measured on the
+ * default scenes of tests/support (1000, as in bench_rigid), this solver
+ * with its Newton step taken out needs 5.7 iterations on average where it
+ * converges and leaves 5 % unconverged after 20; as it is, 3.9 and none.
+ * With Gaussian pixel noise of equal
  * deviation on every coordinate the answer is the maximum-likelihood pose,
  * and the adjusted markers have exactly the layout's shape (J = 0 up to float
  * rounding).
@@ -50,20 +53,24 @@ extern "C" {
 
 /** Settings of hx_rigid_solve(). */
 typedef struct hx_rigid_config {
-    /** Cap on iterations, >= 1.  Each tries a Newton step and, if that is
-     *  not a descent, a Gauss-Newton one; taken or not, it counts.  Default
-     *  20; a solve takes 3 to 5 (the last confirms convergence), rarely up
-     *  to 13. */
+    /** Cap on iterations, >= 1.  Each tries a Newton step and, if that
+     *  fails (an indefinite Hessian, or a step that raises the cost), a
+     *  Gauss-Newton one; taken or not, it counts.  Default 20; a solve takes
+     *  3 to 5 (the last confirms convergence), rarely up to 13. */
     int max_iterations;
     /** Converged when a step moves no marker by more than this, mm, > 0.
      *  Default 1e-3 mm: float rounding of the pixel coordinates alone
      *  moves a marker at 800 mm by a few 1e-4 mm in depth, so a tighter
      *  tolerance only spends iterations on noise. */
     float step_tol_mm;
-    /** Initial Levenberg-Marquardt damping, relative to diag(JᵀJ)
-     *  (Marquardt's scaling), unitless, >= 0.  Default 1e-3; 0 starts as
-     *  plain Gauss-Newton.  It falls tenfold after a step that lowers the
-     *  cost and rises tenfold after one that does not. */
+    /** Initial Levenberg-Marquardt damping λ, relative to diag(JᵀJ)
+     *  (Marquardt's scaling), unitless, >= 0; default 1e-3.  It damps both
+     *  steps an iteration tries (Newton's on the exact Hessian, then Gauss-
+     *  Newton's), falls tenfold after an iteration that takes a step and
+     *  rises tenfold after one that takes none (from 0 it becomes 1e-3).  0 is
+     *  not Gauss-Newton: the first iteration tries the undamped Newton
+     *  step, then the undamped Gauss-Newton one, and it converges as fast
+     *  as the default (3.9 iterations on average either way). */
     float lm_lambda;
     /** How σ in the covariance σ² (JᵀJ)⁻¹ is chosen.  false (default): σ is
      *  pixel_sigma_px, the detector's known noise, which gives a covariance

@@ -63,7 +63,10 @@ int hx_stereo_check_rig(const hx_stereo_rig *rig);
  * @retval HX_EINVAL     a pointer is NULL
  * @retval HX_ENONFINITE an image coordinate is NaN or infinite
  * @retval HX_EDISPARITY the disparity is zero or negative (point at or behind
- *                       infinity); out_mm is left untouched
+ *                       infinity), or the point has no float coordinates:
+ *                       the disparity overflows (image coordinates ~1e38 px
+ *                       apart), or is so small that the depth or x, y
+ *                       overflow; out_mm is left untouched
  */
 int hx_stereo_triangulate(const hx_stereo_rig *rig, const hx_stereo_obs *obs,
                           hx_vec3 *out_mm);
@@ -72,7 +75,8 @@ int hx_stereo_triangulate(const hx_stereo_rig *rig, const hx_stereo_obs *obs,
  * @brief Triangulate a marker whose image coordinates are shifted by a
  *        correction, eq. (9): the observation used is obs + delta.
  * @param delta the correction in px; NULL means none
- * @return as hx_stereo_triangulate()
+ * @return as hx_stereo_triangulate(), with HX_ENONFINITE also for a NaN or
+ *         infinite delta, and HX_EDISPARITY also when obs + delta overflows
  */
 int hx_stereo_triangulate_corrected(const hx_stereo_rig *rig,
                                     const hx_stereo_obs *obs,
@@ -88,7 +92,12 @@ int hx_stereo_triangulate_corrected(const hx_stereo_rig *rig,
  * @retval HX_OK         out (and jac) written
  * @retval HX_EINVAL     rig, p_mm or out is NULL
  * @retval HX_ENONFINITE p_mm has a NaN or infinite coordinate
- * @retval HX_EDEGENERATE the point is not in front of the cameras (Z <= 0)
+ * @retval HX_EDEGENERATE the point is not in front of the cameras (Z <= 0),
+ *                       or is so close to their plane (or so far off-axis)
+ *                       that an image coordinate, or with jac an entry of
+ *                       the Jacobian, overflows float (for X and Y of a
+ *                       few hundred mm: Z below ~1e-34 mm, or with jac
+ *                       ~1e-17 mm); out and jac are left untouched
  */
 int hx_stereo_project(const hx_stereo_rig *rig, const hx_vec3 *p_mm,
                       hx_stereo_obs *out, float jac[3][3]);

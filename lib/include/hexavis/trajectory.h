@@ -23,13 +23,15 @@
 extern "C" {
 #endif
 
+/** Settings; every float must be finite (the calls below check the ones
+ *  they use). */
 typedef struct hx_traj_config {
     hx_pose centre;          /**< the workspace centre, e.g. hx_kin_geometry.home */
-    float sweep_half_mm;     /**< the sweep covers centre z ± this; default 45 */
+    float sweep_half_mm;     /**< the sweep covers centre z ± this, >= 0; default 45 */
     int sweep_count;         /**< poses in the sweep, >= 2; default 60 */
-    float helix_radius_mm;   /**< default 40 */
-    float helix_height_mm;   /**< centred on centre z; default 60 */
-    float helix_turns;       /**< default 2 */
+    float helix_radius_mm;   /**< >= 0; default 40 */
+    float helix_height_mm;   /**< centred on centre z, >= 0 (rising); default 60 */
+    float helix_turns;       /**< >= 0 (counter-clockwise); default 2 */
 } hx_traj_config;
 
 /** @brief The sizes above around a centre (normally the robot's home pose). */
@@ -38,16 +40,25 @@ hx_traj_config hx_traj_default_config(const hx_pose *centre);
 /**
  * @brief Pose k (0 ≤ k < sweep_count) of the validation sweep, from the
  *        lowest to the highest.
- * @retval HX_OK     *out written
- * @retval HX_EINVAL NULL pointer, sweep_count < 2 or k out of range
+ * @retval HX_OK         *out written
+ * @retval HX_EINVAL     NULL pointer, sweep_half_mm < 0, sweep_count < 2,
+ *                       k out of range, or settings so large (~1e38) that
+ *                       the pose cannot be computed in float; *out untouched
+ * @retval HX_ENONFINITE centre or sweep_half_mm holds NaN or an infinity;
+ *                       *out untouched
  */
 int hx_traj_sweep(const hx_traj_config *cfg, int k, hx_pose *out);
 
 /**
  * @brief The helix at u ∈ [0, 1] (0: lowest point, at +x of the centre;
  *        counter-clockwise seen from above, rising).
- * @retval HX_OK     *out written
- * @retval HX_EINVAL NULL pointer or u outside [0, 1]
+ * @retval HX_OK         *out written
+ * @retval HX_EINVAL     NULL pointer, u outside [0, 1], a negative
+ *                       helix_radius_mm, helix_height_mm or helix_turns, or
+ *                       settings so large (~1e38) that the pose cannot be
+ *                       computed in float; *out untouched
+ * @retval HX_ENONFINITE u, centre, helix_radius_mm, helix_height_mm or
+ *                       helix_turns holds NaN or an infinity; *out untouched
  */
 int hx_traj_helix(const hx_traj_config *cfg, float u, hx_pose *out);
 
@@ -58,8 +69,11 @@ float hx_traj_quintic(float tau);
  * @brief Point-to-point motion from a to b in duration_s, at t_s (clamped
  *        to [0, duration_s]).  Angles move the short way round.
  * @retval HX_OK         *out written
- * @retval HX_EINVAL     NULL pointer or duration_s not positive
- * @retval HX_ENONFINITE a non-finite time or pose
+ * @retval HX_EINVAL     NULL pointer, duration_s not positive, or a pose
+ *                       coordinate within rounding of FLT_MAX overflows on
+ *                       the way; *out untouched
+ * @retval HX_ENONFINITE a time (duration_s included) or a pose holds NaN or
+ *                       an infinity; *out untouched
  */
 int hx_traj_p2p(const hx_pose *a, const hx_pose *b, float duration_s, float t_s, hx_pose *out);
 
