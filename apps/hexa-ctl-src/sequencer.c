@@ -98,9 +98,12 @@ static void blend_in(ctl_seq *s, double t_s)
 static void target_finished(ctl_seq *s, double t_s)
 {
     const ctl_config *c = s->cfg;
-    if (c->mode == CTL_MODE_SWEEP && s->point + 1 < c->sweep_count) {
-        hx_pose next;
-        hx_traj_sweep(&s->traj, ++s->point, &next);
+    hx_pose next;
+    /* The settings were checked when read, so the sweep cannot refuse a
+     * point; if it ever did, holding is the safe way to end. */
+    if (c->mode == CTL_MODE_SWEEP && s->point + 1 < c->sweep_count &&
+        hx_traj_sweep(&s->traj, s->point + 1, &next) == HX_OK) {
+        s->point++;
         move_to(s, t_s, &next, c->sweep_move_s);
     } else if (s->on_helix_start) {
         s->on_helix_start = false;
