@@ -192,6 +192,7 @@ test: deps
 	tests/vision/hx_calib_check.sh $(O)/release
 	tests/vision/render_calib_check.sh $(O)/release
 	tests/vision/pose_e2e_check.sh $(O)/release
+	tests/vision/tools_check.sh $(O)/release
 	tests/integration/ctl_args_check.sh $(O)/release
 	tools/can/gen-dbc $(O)/hexavis-drives.dbc
 	cmp tools/can/hexavis-drives.dbc $(O)/hexavis-drives.dbc || \

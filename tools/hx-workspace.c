@@ -4,7 +4,8 @@
  * slice, the tilt limits, and the margins of the paper's two trajectories
  * (the 60-position height sweep of Section 6.2 and the helix of Section
  * 6.3).  Writes the samples, a gnuplot script and, when gnuplot is found,
- * a PNG into --out DIR.
+ * a PNG into --out DIR: each under a temporary name in DIR, renamed into
+ * place only once every file of the set is complete.
  */
 #include "hexavis/kinematics.h"
 #include "hexavis/pose.h"
@@ -13,10 +14,13 @@
 
 #include <errno.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #define DEG (M_PI / 180.0)
 #define N_AZ 72            /* ray directions per slice */
@@ -247,26 +251,212 @@ static void usage(FILE *f)
             "\n"
             "  --out DIR      write workspace_slices.dat, workspace_rays.dat,\n"
             "                 workspace_traj.dat, workspace.gp and workspace.png\n"
-            "                 into DIR (created if missing; default .)\n"
-            "  --step MM      z step between slices (default 2)\n"
+            "                 into DIR (created if missing; default .).  Each file is\n"
+            "                 written under a temporary name in DIR and renamed when\n"
+            "                 all four data and script files are complete: a failed\n"
+            "                 write (full disk) leaves the old files as they were\n"
+            "  --step MM      z step between slices, a number in [0.1, 50] (default 2)\n"
             "  --no-plot      do not run gnuplot (the script is still written)\n"
             "  --set K=V      change the geometry before sampling; K is one of\n"
             "                 base_radius_mm base_pair_spacing_mm plate_radius_mm\n"
             "                 plate_pair_spacing_mm arm_mm rod_mm rod_cone_deg\n"
             "                 theta_min_deg theta_max_deg home_z_mm (sockets are\n"
             "                 re-centred at the home pose)\n"
-            "  --help         this text\n",
+            "  --help         this text\n"
+            "\n"
+            "gnuplot is run directly (no shell) in DIR; when it is not installed there is\n"
+            "no PNG and the exit status is still 0.  Exit status: 0 done, 1 an error (a\n"
+            "file that cannot be written, gnuplot failing, an unreachable geometry), 2 a\n"
+            "command-line error.\n",
             t.sweep_count, (double)t.sweep_half_mm, (double)t.helix_radius_mm,
             (double)t.helix_height_mm, (double)t.helix_turns);
 }
 
-static FILE *open_out(const char *dir, const char *name, char *path, size_t n)
+/* One output file: written under a temporary name in its final directory
+ * (mkstemp, so nothing already there is touched) and renamed into place only
+ * when the whole set is complete. */
+typedef struct out_file {
+    char path[4096]; /* final name */
+    char tmp[4096];  /* temporary name, "" when none exists */
+    FILE *f;
+} out_file;
+
+static mode_t file_mode; /* 0666 less the umask, as fopen() would create */
+
+static int out_open(out_file *o, const char *dir, const char *name)
 {
-    snprintf(path, n, "%s/%s", dir, name);
-    FILE *f = fopen(path, "w");
+    o->f = NULL;
+    o->tmp[0] = '\0';
+    if ((size_t)snprintf(o->path, sizeof o->path, "%s/%s", dir, name) >= sizeof o->path ||
+        (size_t)snprintf(o->tmp, sizeof o->tmp, "%s/.%s.XXXXXX", dir, name) >= sizeof o->tmp) {
+        fprintf(stderr, "hx-workspace: --out '%s': path too long\n", dir);
+        o->tmp[0] = '\0';
+        return -1;
+    }
+    struct stat sb;
+    if (stat(o->path, &sb) == 0 && S_ISDIR(sb.st_mode)) {
+        fprintf(stderr, "hx-workspace: %s is a folder: it cannot be replaced by the file\n",
+                o->path);
+        o->tmp[0] = '\0';
+        return -1;
+    }
+    int fd = mkstemp(o->tmp);
+    if (fd < 0) {
+        fprintf(stderr, "hx-workspace: %s: cannot create a temporary file for %s: %s\n", dir,
+                name, strerror(errno));
+        o->tmp[0] = '\0';
+        return -1;
+    }
+    if (fchmod(fd, file_mode) != 0 || (o->f = fdopen(fd, "w")) == NULL) {
+        fprintf(stderr, "hx-workspace: %s: %s\n", o->tmp, strerror(errno));
+        close(fd);
+        return -1;
+    }
+    return 0;
+}
+
+/* Flush and close; 0 if every byte reached the file. */
+static int out_close(out_file *o)
+{
+    if (o->f == NULL)
+        return -1;
+    errno = 0;
+    int bad = fflush(o->f) != 0 || ferror(o->f);
+    int e = errno;
+    if (fclose(o->f) != 0 && !bad) {
+        bad = 1;
+        e = errno;
+    }
+    o->f = NULL;
+    if (bad)
+        fprintf(stderr, "hx-workspace: %s: write error: %s; no file of the set replaced\n", o->path,
+                e ? strerror(e) : "output error");
+    return bad ? -1 : 0;
+}
+
+/* Removes what is left of the temporaries. */
+static void out_discard(out_file *o, int n)
+{
+    for (int i = 0; i < n; i++) {
+        if (o[i].f != NULL)
+            fclose(o[i].f);
+        o[i].f = NULL;
+        if (o[i].tmp[0] != '\0')
+            unlink(o[i].tmp);
+        o[i].tmp[0] = '\0';
+    }
+}
+
+/* Renames every temporary into place; stops at the first failure. */
+static int out_commit(out_file *o, int n)
+{
+    for (int i = 0; i < n; i++) {
+        if (rename(o[i].tmp, o[i].path) != 0) {
+            fprintf(stderr, "hx-workspace: cannot rename %s to %s: %s\n", o[i].tmp, o[i].path,
+                    strerror(errno));
+            if (i > 0)
+                fprintf(stderr, "hx-workspace: (%d of the %d files were already replaced)\n", i,
+                        n);
+            out_discard(o + i, n - i);
+            return -1;
+        }
+        o[i].tmp[0] = '\0';
+    }
+    return 0;
+}
+
+static uint32_t be32(const unsigned char *b)
+{
+    return (uint32_t)b[0] << 24 | (uint32_t)b[1] << 16 | (uint32_t)b[2] << 8 | (uint32_t)b[3];
+}
+
+/* 0 if path is a whole PNG: the signature, then chunks whose lengths lead
+ * exactly to an IEND chunk at the end of the file (a file cut short by a
+ * full disk fails this). */
+static int png_complete(const char *path)
+{
+    static const unsigned char sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    FILE *f = fopen(path, "rb");
     if (f == NULL)
-        fprintf(stderr, "hx-workspace: %s: %s\n", path, strerror(errno));
-    return f;
+        return -1;
+    unsigned char b[8];
+    int ok = fread(b, 1, 8, f) == 8 && memcmp(b, sig, 8) == 0, iend = 0;
+    while (ok && !iend) {
+        if (fread(b, 1, 8, f) != 8) {
+            ok = 0;
+            break;
+        }
+        iend = memcmp(b + 4, "IEND", 4) == 0;
+        ok = be32(b) <= 0x7fffffffu && fseek(f, (long)be32(b) + 4, SEEK_CUR) == 0;
+    }
+    ok = ok && iend && fgetc(f) == EOF && !ferror(f);
+    /* fseek past the end succeeds: check the position against the size */
+    long at = ftell(f);
+    ok = ok && fseek(f, 0, SEEK_END) == 0 && ftell(f) == at;
+    fclose(f);
+    return ok ? 0 : -1;
+}
+
+/* Runs gnuplot on workspace.gp in dir, without a shell, the PNG going to a
+ * temporary name there; renamed to workspace.png when gnuplot succeeded and
+ * the file is whole.  0 done, 1 gnuplot not installed (no PNG), -1 failed. */
+static int run_gnuplot(const char *dir)
+{
+    out_file png;
+    if (out_open(&png, dir, "workspace.png") != 0)
+        return -1;
+    fclose(png.f);
+    png.f = NULL;
+    /* the temporary's name inside dir: ".workspace.png." and mkstemp's
+     * letters and digits, so it needs no quoting in the gnuplot string */
+    const char *base = strrchr(png.tmp, '/') + 1;
+    char var[128];
+    snprintf(var, sizeof var, "hx_png='%s'", base);
+    fflush(stdout);
+    fflush(stderr);
+    pid_t pid = fork();
+    if (pid < 0) {
+        fprintf(stderr, "hx-workspace: cannot run gnuplot: %s\n", strerror(errno));
+        out_discard(&png, 1);
+        return -1;
+    }
+    if (pid == 0) {
+        char *const args[] = {"gnuplot", "-e", var, "workspace.gp", NULL};
+        if (chdir(dir) != 0) {
+            fprintf(stderr, "hx-workspace: %s: %s\n", dir, strerror(errno));
+            _exit(126);
+        }
+        execvp(args[0], args);
+        _exit(errno == ENOENT ? 127 : 126);
+    }
+    int st;
+    while (waitpid(pid, &st, 0) < 0)
+        if (errno != EINTR) {
+            fprintf(stderr, "hx-workspace: waiting for gnuplot: %s\n", strerror(errno));
+            out_discard(&png, 1);
+            return -1;
+        }
+    if (WIFEXITED(st) && WEXITSTATUS(st) == 127) {
+        fprintf(stderr, "hx-workspace: gnuplot is not installed: no %s (the data and the script "
+                        "are written)\n", png.path);
+        out_discard(&png, 1);
+        return 1;
+    }
+    if (!WIFEXITED(st) || WEXITSTATUS(st) != 0) {
+        fprintf(stderr, "hx-workspace: gnuplot failed on %s/workspace.gp (%s %d): no %s "
+                        "written; the data and the script are kept\n", dir,
+                WIFEXITED(st) ? "exit status" : "signal",
+                WIFEXITED(st) ? WEXITSTATUS(st) : WTERMSIG(st), png.path);
+        out_discard(&png, 1);
+        return -1;
+    }
+    if (png_complete(png.tmp) != 0) {
+        fprintf(stderr, "hx-workspace: gnuplot wrote an incomplete PNG (disk full?): %s not "
+                        "replaced\n", png.path);
+        out_discard(&png, 1);
+        return -1;
+    }
+    return out_commit(&png, 1);
 }
 
 int main(int argc, char **argv)
@@ -279,17 +469,29 @@ int main(int argc, char **argv)
         if (strcmp(argv[k], "--help") == 0 || strcmp(argv[k], "-h") == 0) {
             usage(stdout);
             return 0;
-        } else if (strcmp(argv[k], "--out") == 0 && k + 1 < argc) {
+        } else if ((strcmp(argv[k], "--out") == 0 || strcmp(argv[k], "--step") == 0 ||
+                    strcmp(argv[k], "--set") == 0) && k + 1 == argc) {
+            fprintf(stderr, "hx-workspace: %s needs a value (see --help)\n", argv[k]);
+            return 2;
+        } else if (strcmp(argv[k], "--out") == 0) {
             out = argv[++k];
-        } else if (strcmp(argv[k], "--step") == 0 && k + 1 < argc) {
-            dz = atof(argv[++k]);
-            if (!(dz >= 0.1 && dz <= 50.0)) {
-                fprintf(stderr, "hx-workspace: --step must be in [0.1, 50] mm\n");
+            if (out[0] == '\0') {
+                fprintf(stderr, "hx-workspace: --out: empty folder name\n");
+                return 2;
+            }
+        } else if (strcmp(argv[k], "--step") == 0) {
+            const char *v = argv[++k];
+            char *end = NULL;
+            errno = 0;
+            dz = strtod(v, &end);
+            if (end == v || *end != '\0' || errno != 0 || !(dz >= 0.1 && dz <= 50.0)) {
+                fprintf(stderr, "hx-workspace: --step '%s': expected a number of mm in [0.1, 50]\n",
+                        v);
                 return 2;
             }
         } else if (strcmp(argv[k], "--no-plot") == 0) {
             plot = 0;
-        } else if (strcmp(argv[k], "--set") == 0 && k + 1 < argc) {
+        } else if (strcmp(argv[k], "--set") == 0) {
             if (set_param(&g, argv[++k]) != 0) {
                 fprintf(stderr, "hx-workspace: bad --set '%s'\n", argv[k]);
                 return 2;
@@ -305,6 +507,9 @@ int main(int argc, char **argv)
         fprintf(stderr, "hx-workspace: geometry rejected: %s\n", hx_status_str(rc));
         return 1;
     }
+    file_mode = umask(0);
+    umask(file_mode);
+    file_mode = 0666 & ~file_mode;
     if (mkdir(out, 0777) != 0 && errno != EEXIST) {
         fprintf(stderr, "hx-workspace: %s: %s\n", out, strerror(errno));
         return 1;
@@ -346,12 +551,18 @@ int main(int argc, char **argv)
     printf("; any horizontal axis >= %.1f\n", min_tilt_deg(&g, g.home));
 
     /* Slices. */
-    char path[1024];
-    FILE *fs = open_out(out, "workspace_slices.dat", path, sizeof path);
-    FILE *fr = open_out(out, "workspace_rays.dat", path, sizeof path);
-    FILE *ft = open_out(out, "workspace_traj.dat", path, sizeof path);
-    if (!fs || !fr || !ft)
-        return 1;
+    /* The four files of the set; renamed into place together at the end. */
+    enum { F_SLICES, F_RAYS, F_TRAJ, F_GP, F_COUNT };
+    static const char *const fnames[F_COUNT] = {"workspace_slices.dat", "workspace_rays.dat",
+                                                "workspace_traj.dat", "workspace.gp"};
+    out_file of[F_COUNT];
+    memset(of, 0, sizeof of);
+    for (int i = 0; i < F_COUNT; i++)
+        if (out_open(&of[i], out, fnames[i]) != 0) {
+            out_discard(of, F_COUNT);
+            return 1;
+        }
+    FILE *fs = of[F_SLICES].f, *fr = of[F_RAYS].f, *ft = of[F_TRAJ].f, *fg = of[F_GP].f;
     fprintf(fs, "# z_mm r_in_mm r_out_mm min_tilt_deg  (level plate; r_in: a full circle "
                 "about the axis is reachable)\n");
     fprintf(fr, "# boundary of the level-plate workspace, one block per z: x_mm y_mm z_mm\n");
@@ -424,17 +635,12 @@ int main(int argc, char **argv)
     printf("\n");
     traj_print("height sweep (60 poses)", &sw);
     traj_print("helix", &hx);
-    fclose(fs);
-    fclose(fr);
-    fclose(ft);
 
-    FILE *fg = open_out(out, "workspace.gp", path, sizeof path);
-    if (!fg)
-        return 1;
     fprintf(fg,
             "# gnuplot script written by hx-workspace; run it in the output directory.\n"
             "set terminal pngcairo size 1400,1000 font ',10'\n"
-            "set output 'workspace.png'\n"
+            "# hx-workspace sets hx_png to a temporary name, renamed when complete\n"
+            "set output (exists('hx_png') ? hx_png : 'workspace.png')\n"
             "set multiplot layout 2,2 title 'Hexa workspace (level plate): base R %.0f, "
             "plate R %.0f, arm %.0f, rod %.0f mm; theta [%.0f, %.0f] deg, cone %.0f deg'\n"
             "set grid\n"
@@ -466,15 +672,27 @@ int main(int argc, char **argv)
             g.base_radius_mm, g.plate_radius_mm, g.arm_mm, g.rod_mm, g.theta_min_rad[0] / DEG,
             g.theta_max_rad[0] / DEG, g.rod_cone_max_rad / DEG, nslices - 1,
             (int)fmax(1.0, floor(20.0 / dz + 0.5)), N_AZ / 2);
-    fclose(fg);
-    printf("\nwrote %s/workspace_{slices,rays,traj}.dat and %s/workspace.gp\n", out, out);
-    if (plot) {
-        char cmd[2048];
-        snprintf(cmd, sizeof cmd, "cd '%s' && gnuplot workspace.gp", out);
-        if (system(cmd) == 0)
-            printf("wrote %s/workspace.png\n", out);
-        else
-            fprintf(stderr, "hx-workspace: gnuplot failed; the data and script are kept\n");
+    int bad = 0;
+    for (int i = 0; i < F_COUNT && !bad; i++)
+        bad = out_close(&of[i]) != 0;
+    if (bad || out_commit(of, F_COUNT) != 0) {
+        out_discard(of, F_COUNT);
+        return 1;
     }
-    return 0;
+    printf("\nwrote %s/workspace_{slices,rays,traj}.dat and %s/workspace.gp\n", out, out);
+    int status = 0;
+    if (plot) {
+        int plotted = run_gnuplot(out);
+        if (plotted == 0)
+            printf("wrote %s/workspace.png\n", out);
+        else if (plotted < 0)
+            status = 1;
+    }
+    errno = 0;
+    if (fflush(stdout) != 0 || ferror(stdout)) {
+        fprintf(stderr, "hx-workspace: standard output: write error: %s\n",
+                errno ? strerror(errno) : "output error");
+        status = 1;
+    }
+    return status;
 }

@@ -11,6 +11,7 @@
 
 #include "hexavis/status.h"
 
+#include <errno.h>
 #include <getopt.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -27,11 +28,17 @@ static void usage(FILE *f)
           "  --left-dir DIR, --right-dir DIR  sequences, paired in sorted name order\n"
           "  --calib FILE      calibration YAML (hx-calib); without it the images are\n"
           "                    taken as rectified with the paper's rig (f 700 px, 120 mm)\n"
-          "  --method M        none | bfo | rigid (default rigid)\n"
-          "  --markers K       colour | apriltag (default colour)\n"
-          "  --config FILE     INI settings: [detect], [marker.<colour>], [pipeline], [pose]\n"
+          "  --method M        none | bfo | rigid (default: [pipeline] method of\n"
+          "                    --config, else rigid)\n"
+          "  --markers K       colour | apriltag (default: [detect] kind of --config,\n"
+          "                    else colour)\n"
+          "  --config FILE     INI settings: [detect], [marker.<colour>], [pipeline], [pose];\n"
+          "                    --method and --markers, when given, override the file\n"
           "  --format F        csv | json (default csv)\n"
-          "  --help            this text\n",
+          "  --help            this text\n"
+          "Exit status: 0 every frame measured and printed; 1 a frame, a file or the\n"
+          "settings failed, or the results could not be written (the message says\n"
+          "which); 2 a command-line error.\n",
           f);
 }
 
@@ -72,10 +79,61 @@ static void print_set_json(const char *name, const hx_marker_set *m)
     printf("}");
 }
 
+/* The settings hx_vision_create() refuses although each key alone was in
+ * its range, named with their keys: 0, or 1 after the message. */
+static int check_combined(const hx_vision_config *cfg, const char *config_path)
+{
+    const hx_detect_config *d = &cfg->detect;
+    const char *src = config_path != NULL ? config_path : "the defaults";
+    if (d->min_area_px > d->max_area_px) {
+        fprintf(stderr, "hx-pose: %s: [detect] min_area_px (%g) is above max_area_px (%g): no "
+                        "blob area can pass; min_area_px must be <= max_area_px\n",
+                src, (double)d->min_area_px, (double)d->max_area_px);
+        return 1;
+    }
+    if (d->open_kernel_px > 0 && d->open_kernel_px % 2 == 0) {
+        fprintf(stderr, "hx-pose: %s: [detect] open_kernel_px = %d: must be 0 (off) or odd\n",
+                src, d->open_kernel_px);
+        return 1;
+    }
+    for (int i = 0; i < HX_MARKER_COUNT; i++) {
+        const hx_hsv_range *r = &d->hsv[i];
+        const char *ch = r->s_min > r->s_max ? "s" : r->v_min > r->v_max ? "v" : NULL;
+        if (ch != NULL) {
+            fprintf(stderr, "hx-pose: %s: [marker.%s] %s_min (%d) is above %s_max (%d): the "
+                            "range is empty; %s_min must be <= %s_max\n",
+                    src, hx_marker_name(i), ch, ch[0] == 's' ? r->s_min : r->v_min, ch,
+                    ch[0] == 's' ? r->s_max : r->v_max, ch, ch);
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* 0 if everything printed so far reached stdout; else the message, 1. */
+static int stdout_failed(int final)
+{
+    errno = 0;
+    int bad = ferror(stdout);
+    /* flushing again gives the reason (errno) of a failed write */
+    if ((bad || final) && fflush(stdout) != 0)
+        bad = 1;
+    int e = errno;
+    if (final && fclose(stdout) != 0 && !bad) {
+        bad = 1;
+        e = errno;
+    }
+    if (bad)
+        fprintf(stderr, "hx-pose: standard output: cannot write the results: %s\n",
+                e ? strerror(e) : "write error");
+    return bad;
+}
+
 int main(int argc, char **argv)
 {
     const char *left = NULL, *right = NULL, *calib_path = NULL, *config_path = NULL;
-    const char *method = "rigid", *markers = "colour", *format = "csv";
+    /* NULL: not given, the config file's (or the default) setting stands */
+    const char *method = NULL, *markers = NULL, *format = "csv";
     int dirs = 0;
     enum { O_LEFT = 256, O_RIGHT, O_LDIR, O_RDIR, O_CALIB, O_METHOD, O_MARKERS, O_FORMAT, O_CONFIG };
     static const struct option opts[] = {
@@ -116,8 +174,9 @@ int main(int argc, char **argv)
     if (config_path != NULL) {
         size_t len;
         char *text;
-        if (hx_host_read_file(config_path, 0, &text, &len) != 0) {
-            fprintf(stderr, "hx-pose: cannot read %s\n", config_path);
+        int rd = hx_host_read_file(config_path, 0, &text, &len);
+        if (rd != 0) {
+            fprintf(stderr, "hx-pose: cannot read %s: %s\n", config_path, strerror(-rd));
             return 1;
         }
         char msg[256];
@@ -128,19 +187,26 @@ int main(int argc, char **argv)
             return 1;
         }
     }
-    if (strcmp(method, "none") == 0) cfg.method = HX_VISION_METHOD_NONE;
-    else if (strcmp(method, "bfo") == 0) cfg.method = HX_VISION_METHOD_BFO;
-    else if (strcmp(method, "rigid") == 0) cfg.method = HX_VISION_METHOD_RIGID;
-    else {
-        fprintf(stderr, "hx-pose: --method must be none, bfo or rigid, not '%s'\n", method);
-        return 2;
+    /* the command line overrides the file only where it was given */
+    if (method != NULL) {
+        if (strcmp(method, "none") == 0) cfg.method = HX_VISION_METHOD_NONE;
+        else if (strcmp(method, "bfo") == 0) cfg.method = HX_VISION_METHOD_BFO;
+        else if (strcmp(method, "rigid") == 0) cfg.method = HX_VISION_METHOD_RIGID;
+        else {
+            fprintf(stderr, "hx-pose: --method must be none, bfo or rigid, not '%s'\n", method);
+            return 2;
+        }
     }
-    if (strcmp(markers, "colour") == 0 || strcmp(markers, "color") == 0) cfg.detect.kind = HX_DETECT_COLOUR;
-    else if (strcmp(markers, "apriltag") == 0) cfg.detect.kind = HX_DETECT_APRILTAG;
-    else {
-        fprintf(stderr, "hx-pose: --markers must be colour or apriltag, not '%s'\n", markers);
-        return 2;
+    if (markers != NULL) {
+        if (strcmp(markers, "colour") == 0 || strcmp(markers, "color") == 0) cfg.detect.kind = HX_DETECT_COLOUR;
+        else if (strcmp(markers, "apriltag") == 0) cfg.detect.kind = HX_DETECT_APRILTAG;
+        else {
+            fprintf(stderr, "hx-pose: --markers must be colour or apriltag, not '%s'\n", markers);
+            return 2;
+        }
     }
+    if (check_combined(&cfg, config_path) != 0)
+        return 1;
     static hx_vision_calib calib;
     if (calib_path != NULL) {
         char err[256];
@@ -223,8 +289,14 @@ int main(int argc, char **argv)
             print_pose_csv(&r.pose.pose);
             printf(",%.4g,%.4g,%d\n", (double)r.shape_raw.cost, (double)r.shape.cost, r.adjust_accepted);
         }
+        if (stdout_failed(0)) {
+            status = 1;
+            break;
+        }
     }
     hx_vision_destroy(v);
     hx_camera_close(&cam.dev);
+    if (status == 0 && stdout_failed(1))
+        status = 1;
     return status;
 }

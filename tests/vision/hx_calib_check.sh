@@ -100,4 +100,30 @@ printf 'rx,ry,rz,cx,cy,cz\n1,2,3\n' >"$TMP/short.csv"
 err=$("$CAL" robot --pairs "$TMP/short.csv" 2>&1); rc=$?
 check "robot: malformed line named" test $rc -eq 1 -a -n "$(grep "short.csv:2: expected" <<<"$err")"
 
+# Only a first line that does not start with a number is a header: a data
+# line that fails to parse is an error naming the file and the line.
+{ echo "1,2,x,4,5,6"; tail -n +2 "$TMP/pts.csv"; } >"$TMP/badfirst.csv"
+err=$("$CAL" robot --pairs "$TMP/badfirst.csv" 2>&1 >/dev/null); rc=$?
+check "robot: a bad first data line is an error, not a header (exit $rc): $err" \
+    test $rc -eq 1 -a -n "$(grep "badfirst.csv:1: expected" <<<"$err")"
+# a value the float fit cannot take (1e99 mm): refused with its line and column
+{ head -n 5 "$TMP/pts.csv"; echo "1e99,215,310,15,5,10"; } >"$TMP/big.csv"
+err=$("$CAL" robot --pairs "$TMP/big.csv" 2>&1 >/dev/null); rc=$?
+check "robot: 1e99 named with its line and column (exit $rc): $err" \
+    test $rc -eq 1 -a -n "$(grep "big.csv:6: rx = 1e+99 is out of range" <<<"$err")"
+
+# Results that cannot be written are an error (and robot writes no --out then).
+err=$("$CAL" robot --pairs "$TMP/pts.csv" --out "$TMP/full.yaml" 2>&1 >/dev/full); rc=$?
+check "robot > /dev/full: exit 1, says so, no --out file (exit $rc): $err" \
+    test $rc -eq 1 -a -n "$(grep "standard output" <<<"$err")" -a ! -e "$TMP/full.yaml"
+err=$("$CAL" show "$TMP/glob.yaml" 2>&1 >/dev/full); rc=$?
+check "show > /dev/full: exit 1 and says so (exit $rc): $err" \
+    test $rc -eq 1 -a -n "$(grep "standard output" <<<"$err")"
+# a full disk under stdout: a 0-block file size limit (SIGXFSZ ignored, so
+# the write fails with EFBIG as on a full file system)
+err=$( (trap '' XFSZ; ulimit -f 0; exec "$CAL" robot --pairs "$TMP/pts.csv" >"$TMP/robot.out") 2>&1); rc=$?
+check "robot > a file that cannot grow: exit 1 (exit $rc): $err" \
+    test $rc -eq 1 -a -n "$(grep "standard output" <<<"$err")"
+check "no temporary files left" test -z "$(ls -A "$TMP" | grep tmp-)"
+
 summary hx-calib

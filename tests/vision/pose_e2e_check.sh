@@ -327,4 +327,57 @@ for fc in "disc 160,0,220,0,0,0 red" "disc 0,140,220,0,0,0 yellow" "tag 160,0,22
         test $rc -eq 1 -a ! -s "$d/out" -a $sideok -eq 1 -a "$(grep -c "$name" "$d/err")" -ge 1
 done
 
+# --config's [pipeline] method and [detect] kind hold unless --method and
+# --markers are given.  Method none: the adjusted markers are the raw ones.
+D1=$TMP/disc01 T1=$TMP/tag01
+printf '[pipeline]\nmethod = none\n' >"$TMP/m-none.ini"
+printf '[detect]\nkind = apriltag\n' >"$TMP/k-tag.ini"
+cat >"$TMP/jm.py" <<'PY'
+import json, sys
+o = [json.loads(l) for l in open(sys.argv[1]) if l.strip()]
+if len(o) != 1:
+    sys.exit("%d results" % len(o))
+o = o[0]
+same = o["raw_mm"] == o["adjusted_mm"] and len(o["raw_mm"]) == 4
+print(o["method"], "same" if same else "adjusted")
+PY
+"$POSE" --left "$D1/left.png" --right "$D1/right.png" --calib "$TMP/true.yaml" --config "$TMP/m-none.ini" \
+    --format json >"$TMP/m1.json" 2>"$TMP/m1.err"; rc=$?
+got=$(python3 "$TMP/jm.py" "$TMP/m1.json" 2>&1)
+check "[pipeline] method = none from --config: exit 0 ($rc), method none, adjusted = raw ($got)" \
+    test $rc -eq 0 -a "$got" = "none same"
+"$POSE" --left "$D1/left.png" --right "$D1/right.png" --calib "$TMP/true.yaml" --config "$TMP/m-none.ini" \
+    --method rigid --format json >"$TMP/m2.json" 2>"$TMP/m2.err"; rc=$?
+got=$(python3 "$TMP/jm.py" "$TMP/m2.json" 2>&1)
+check "--method rigid overrides the file's none: exit 0 ($rc), method rigid ($got)" \
+    test $rc -eq 0 -a "${got%% *}" = rigid
+"$POSE" --left "$T1/left.png" --right "$T1/right.png" --calib "$TMP/true.yaml" --config "$TMP/k-tag.ini" \
+    --format json >"$TMP/k1.json" 2>"$TMP/k1.err"; rc=$?
+got=$(python3 "$TMP/jm.py" "$TMP/k1.json" 2>&1)
+check "[detect] kind = apriltag from --config finds the tags: exit 0 ($rc), one pose ($got): $(head -c 200 "$TMP/k1.err")" \
+    test $rc -eq 0 -a "${got%% *}" = rigid
+"$POSE" --left "$T1/left.png" --right "$T1/right.png" --calib "$TMP/true.yaml" --config "$TMP/k-tag.ini" \
+    --markers colour --format json >"$TMP/k2.json" 2>"$TMP/k2.err"; rc=$?
+check "--markers colour overrides the file's apriltag: no coloured disc in a tag image, exit 1 ($rc)" \
+    test $rc -eq 1 -a ! -s "$TMP/k2.json"
+
+# Settings each in range but impossible together: both keys named.
+printf '[detect]\nmin_area_px = 5000\nmax_area_px = 10\n' >"$TMP/area.ini"
+err=$("$POSE" --left "$D1/left.png" --right "$D1/right.png" --config "$TMP/area.ini" 2>&1 >/dev/null); rc=$?
+check "min_area_px 5000 > max_area_px 10: exit 1 ($rc), the file and both keys named: $err" \
+    test $rc -eq 1 -a -n "$(grep -F "area.ini" <<<"$err" | grep -F min_area_px | grep -F max_area_px)"
+
+# Results that cannot be written are an error, in both formats.
+for fmt in csv json; do
+    err=$("$POSE" --left "$D1/left.png" --right "$D1/right.png" --calib "$TMP/true.yaml" \
+          --format $fmt 2>&1 >/dev/full); rc=$?
+    check "--format $fmt > /dev/full: exit 1 ($rc) and says so: $err" \
+        test $rc -eq 1 -a -n "$(grep "standard output" <<<"$err")"
+done
+# a full disk under stdout: a 0-block file size limit (SIGXFSZ ignored: EFBIG)
+err=$( (trap '' XFSZ; ulimit -f 0; exec "$POSE" --left "$D1/left.png" --right "$D1/right.png" \
+        --calib "$TMP/true.yaml" --format json >"$TMP/full.json") 2>&1); rc=$?
+check "--format json > a file that cannot grow: exit 1 ($rc) and says so: $err" \
+    test $rc -eq 1 -a -n "$(grep "standard output" <<<"$err")"
+
 summary pose-e2e

@@ -238,4 +238,53 @@ check "show: the true set's RMS and epipolar errors unknown, the fitted set's nu
     bash -c '"$1" show "$2" | grep -q "RMS unknown, epipolar unknown" &&
              "$1" show "$3" | grep -Eq "RMS [0-9.]+ px, epipolar [0-9.]+ px"' _ "$CAL" "$TMP/true.yaml" "$TMP/calib.yaml"
 
+# hx-render's command line: a bad number is refused (exit 2) with the option
+# and what it takes, before anything is written.
+mkdir -p "$TMP/bad"
+for spec in "--noise -1|>= 0" "--marker-mm 0|> 0" "--tag-mm 0|> 0" "--supersample 0|1..16" \
+            "--supersample 2.7|1..16" "--supersample 17|1..16" "--pose 0,0,220,0,0,x|six numbers"; do
+    IFS='|' read -r args want <<<"$spec"
+    read -r opt val <<<"$args"
+    err=$("$REN" "$opt" "$val" --out "$TMP/bad" 2>&1 >/dev/null); rc=$?
+    check "hx-render $opt $val: exit 2 ($rc), names $opt and '$want', writes nothing: $err" \
+        test $rc -eq 2 -a -n "$(grep -F -e "$opt" <<<"$err" | grep -F -e "$want")" -a -z "$(ls -A "$TMP/bad")"
+done
+
+# hx-render's outputs are all or nothing: files of a known content stand for
+# an earlier run, and a failed run must leave them (and nothing else) there.
+ao=$TMP/aon
+mkdir -p "$ao"
+seed_old() {
+    local f
+    for f in left.png right.png truth.json; do echo "old $f" >"$ao/$f"; done
+    echo "old calib" >"$TMP/aon-true.yaml"
+}
+old_kept() {  # old_kept RC: exit 1 and every old file as it was, no temporaries
+    local f
+    [ "$1" -eq 1 ] || return 1
+    for f in left.png right.png truth.json; do [ "$(cat "$ao/$f")" = "old $f" ] || return 1; done
+    [ "$(cat "$TMP/aon-true.yaml")" = "old calib" ] &&
+        [ "$(ls -A "$ao" | tr '\n' ' ')" = "left.png right.png truth.json " ] &&
+        [ -z "$(ls -A "$TMP" | grep '^\.')" ]
+}
+# A full disk: a 64 KiB file size limit (SIGXFSZ ignored, so writes fail with
+# EFBIG), far below a 640x480 noisy image.
+seed_old
+err=$( (trap '' XFSZ; ulimit -f 64; exec "$REN" --out "$ao" --calib-true "$TMP/aon-true.yaml") 2>&1); rc=$?
+check "hx-render, images cannot be written: exit 1 ($rc), old files untouched, no temporaries: $(tr '\n' ' ' <<<"$err")" \
+    old_kept $rc
+# The last file of the set fails (its folder is missing): nothing replaced either.
+seed_old
+err=$("$REN" --out "$ao" --calib-true "$TMP/aon-true.yaml" --calib "$TMP/no-such-folder/c.yaml" 2>&1); rc=$?
+check "hx-render, --calib into a missing folder: exit 1 ($rc), old files untouched: $(tr '\n' ' ' <<<"$err")" \
+    old_kept $rc
+# And a run that succeeds replaces all of them, leaving no temporary.
+seed_old
+"$REN" --out "$ao" --calib-true "$TMP/aon-true.yaml"; rc=$?
+check "hx-render: exit 0 ($rc), left.png right.png truth.json and the calibration replaced, no temporaries" \
+    bash -c '[ $1 -eq 0 ] && [ "$(ls -A "$2" | tr "\n" " ")" = "left.png right.png truth.json " ] &&
+             for f in left.png right.png; do [ "$(head -c 8 "$2/$f" | od -An -tx1 | tr -d " \n")" = 89504e470d0a1a0a ] || exit 1; done &&
+             python3 -c "import json, sys; json.load(open(sys.argv[1]))" "$2/truth.json" &&
+             "$3" show "$4" >/dev/null && [ -z "$(ls -A "$5" | grep "^\.")" ]' _ $rc "$ao" "$CAL" "$TMP/aon-true.yaml" "$TMP"
+
 summary render-calib

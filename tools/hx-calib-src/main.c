@@ -9,6 +9,7 @@
 #include "hexavis/pose.h"
 #include "hexavis/status.h"
 
+#include <ctype.h>
 #include <errno.h>
 #include <glob.h>
 #include <math.h>
@@ -51,14 +52,18 @@ static void usage(FILE *f)
         "\n"
         "robot: the camera->robot transform, p_robot = R p_cam + t, by a rigid fit.\n"
         "  --pairs FILE     CSV, one point per line: rx,ry,rz,cx,cy,cz in mm (robot\n"
-        "                   frame, then camera frame); a header line and # comments\n"
-        "                   are allowed; at least 3 non-collinear points\n"
+        "                   frame, then camera frame), each within +-1e6 mm; # comments\n"
+        "                   are allowed, and a header as the first line if it does not\n"
+        "                   start with a number (a line that does and is not six\n"
+        "                   numbers is an error, named with its line); at least 3\n"
+        "                   non-collinear points\n"
         "  --out FILE       also write R, t_mm and rms_mm as FileStorage YAML\n"
         "\n"
         "show: load a calibration file and print the rectified rig lib/stereo uses.\n"
         "\n"
-        "Exit status: 0 on success, 1 on an error (the message names its cause), 2 on\n"
-        "a command-line error.\n",
+        "Exit status: 0 on success, 1 on an error (the message names its cause; a\n"
+        "result that cannot be written to standard output is one), 2 on a\n"
+        "command-line error.\n",
         f);
 }
 
@@ -210,6 +215,18 @@ static int pairs_from_list(const char *path, pair_list *p)
     return rc;
 }
 
+/* 0 if everything printed reached stdout; else the message, 1.  Before any
+ * output file is written, so that a failed run leaves none behind. */
+static int stdout_failed(const char *what)
+{
+    errno = 0;
+    int bad = fflush(stdout) != 0 || ferror(stdout);
+    if (bad)
+        fprintf(stderr, "hx-calib: %s: standard output: cannot write the results: %s\n", what,
+                errno ? strerror(errno) : "write error");
+    return bad;
+}
+
 static void print_mat(const char *name, const double *a, int rows, int cols)
 {
     for (int r = 0; r < rows; r++) {
@@ -350,7 +367,7 @@ static int cmd_stereo(int argc, char **argv)
         print_rig(&calib);
     }
     printf("wrote %s\n", out);
-    return 0;
+    return stdout_failed("stereo");
 }
 
 /* "%.4f px" of v into buf, or "unknown" for a NaN. */
@@ -380,18 +397,27 @@ static int cmd_show(int argc, char **argv)
            c.image_height, c.square_mm, px_or_unknown(c.rms_px, rms),
            px_or_unknown(c.epipolar_px, epi));
     print_rig(&c);
-    return 0;
+    return stdout_failed("show");
 }
 
-/* One CSV line: 6 numbers separated by commas (and blanks). */
-static int parse_csv6(char *line, double v[6])
+/* Coordinates the float fit can square and sum without overflow, mm. */
+#define ROBOT_MAX_MM 1e6
+
+/* One CSV line: 6 numbers separated by commas (and blanks).  0; -1 not six
+ * numbers; -2 a number out of +-ROBOT_MAX_MM (or not finite), *bad its
+ * column (0-based). */
+static int parse_csv6(char *line, double v[6], int *bad)
 {
     char *p = line;
     for (int i = 0; i < 6; i++) {
         char *end = NULL;
         v[i] = strtod(p, &end);
-        if (end == p || !isfinite(v[i]))
+        if (end == p)
             return -1;
+        if (!(fabs(v[i]) <= ROBOT_MAX_MM)) {
+            *bad = i;
+            return -2;
+        }
         p = end;
         while (*p == ' ' || *p == '\t')
             p++;
@@ -404,6 +430,22 @@ static int parse_csv6(char *line, double v[6])
     while (*p == ' ' || *p == '\t' || *p == '\r' || *p == '\n' || *p == ',')
         p++;
     return *p == '\0' ? 0 : -1;
+}
+
+/* Whether a line starts with a number (after blanks): only a first line
+ * that does not may be a header. */
+static int starts_with_number(const char *line)
+{
+    const char *p = line + strspn(line, " \t");
+    char *end = NULL;
+    (void)strtod(p, &end); /* also nan, inf, hex */
+    if (end != p)
+        return 1;
+    if (*p == '+' || *p == '-')
+        p++;
+    if (*p == '.')
+        p++;
+    return isdigit((unsigned char)*p) != 0;
 }
 
 static int write_robot_yaml(const char *path, const hx_xform *T, float rms_mm, size_t n)
@@ -472,8 +514,17 @@ static int cmd_robot(int argc, char **argv)
         if (strspn(line, " \t\r\n") == strlen(line))
             continue;
         double v[6];
-        if (parse_csv6(line, v) != 0) {
-            if (data_lines == 0 && lineno == 1)
+        int col = 0, pr = parse_csv6(line, v, &col);
+        if (pr == -2) {
+            static const char *const names[6] = {"rx", "ry", "rz", "cx", "cy", "cz"};
+            fprintf(stderr, "hx-calib: %s:%d: %s = %g is out of range: each coordinate must be "
+                            "a finite number within +-%.0f mm\n",
+                    csv, lineno, names[col], v[col], ROBOT_MAX_MM);
+            rc = 1;
+            break;
+        }
+        if (pr != 0) {
+            if (data_lines == 0 && lineno == 1 && !starts_with_number(line))
                 continue; /* a header */
             fprintf(stderr, "hx-calib: %s:%d: expected rx,ry,rz,cx,cy,cz (6 numbers, mm)\n",
                     csv, lineno);
@@ -528,7 +579,9 @@ static int cmd_robot(int argc, char **argv)
         printf("zyx_deg (alpha beta gamma): %.4f %.4f %.4f\n", (double)a * RAD_TO_DEG,
                (double)b * RAD_TO_DEG, (double)g * RAD_TO_DEG);
         printf("rms_mm: %.4f\nmax_residual_mm: %.4f\n", (double)rms, maxr);
-        if (out != NULL) {
+        if (stdout_failed("robot"))
+            rc = 1;
+        else if (out != NULL) {
             if (write_robot_yaml(out, &T, rms, n) != 0)
                 rc = 1;
             else
@@ -537,6 +590,8 @@ static int cmd_robot(int argc, char **argv)
     }
     free(rob);
     free(cam);
+    if (rc == 0 && stdout_failed("robot"))
+        rc = 1;
     return rc;
 }
 

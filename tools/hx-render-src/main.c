@@ -3,7 +3,8 @@
  * pose given on the command line or read from the simulator's ground truth
  * (sim/truth.h), and write left.png, right.png and truth.json; optionally
  * the true and a "calibrated" calibration (sim/camera_sim.h), as the files
- * hx-calib writes.
+ * hx-calib writes.  Every file goes to a temporary name beside its final one
+ * and is checked; the set is renamed into place only when all are whole.
  */
 #include "calib.h"
 #include "camera_sim.h"
@@ -17,6 +18,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #define DEG (3.14159265358979323846 / 180.0)
 
@@ -36,11 +39,12 @@ static void usage(FILE *f)
           "  --seed S             textures, lighting and noise seed (default 1)\n"
           "  --tags               tag36h11 AprilTags (IDs 0-3) instead of coloured discs\n"
           "  --hexagon            a hexagonal plate instead of a disc\n"
-          "  --marker-mm D        disc diameter, mm (default 12)\n"
-          "  --tag-mm S           tag size (black border), mm (default 20)\n"
+          "  --marker-mm D        disc diameter, mm, > 0 (default 12)\n"
+          "  --tag-mm S           tag size (black border), mm, > 0 (default 20)\n"
           "  --no-distortion      ideal pinhole cameras\n"
-          "  --noise SIGMA        sensor noise, 8-bit levels (default 1.5)\n"
-          "  --supersample N      samples per pixel along each axis (default 4)\n"
+          "  --noise SIGMA        sensor noise, 8-bit levels, >= 0 (default 1.5)\n"
+          "  --supersample N      samples per pixel along each axis, a whole number\n"
+          "                       1..16 (default 4)\n"
           "  --board              a 9x6 checkerboard (25 mm squares) at the pose\n"
           "                       instead of the plate; its inner corner 0 is the\n"
           "                       pose's origin\n"
@@ -51,6 +55,11 @@ static void usage(FILE *f)
           "                       rotation mrad (default 0.5,3,2,1)\n"
           "  --calib-seed S       seed of the calibration error (default 7)\n"
           "  --help               this text\n"
+          "\n"
+          "Outputs are all or nothing: each file is written under a temporary name\n"
+          "beside its final one and checked, and only when every one is complete are\n"
+          "they renamed into place; on a failure (a full disk, say) the old files are\n"
+          "left as they were and the exit status is 1 (2: a command-line error).\n"
           "\n"
           "The cameras are hx_render_default_stereo() (sim/render.h): 640x480,\n"
           "f = 700 px, at (-60, 0, 700) and (60, 0, 700) mm looking down, 2 deg\n"
@@ -66,7 +75,7 @@ static int parse_list(const char *s, double *v, int n)
     for (int i = 0; i < n; i++) {
         errno = 0;
         v[i] = strtod(s, &end);
-        if (end == s || errno != 0)
+        if (end == s || errno != 0 || !isfinite(v[i]))
             return -1;
         s = end;
         if (i < n - 1) {
@@ -81,6 +90,8 @@ static int parse_list(const char *s, double *v, int n)
 static int parse_u64(const char *s, uint64_t *v)
 {
     char *end;
+    if (*s == '-' || *s == '+' || *s == ' ' || *s == '\t')
+        return -1; /* strtoull() would take "-1" as its 2^64 - 1 */
     errno = 0;
     unsigned long long x = strtoull(s, &end, 0);
     if (end == s || *end != '\0' || errno != 0)
@@ -91,13 +102,10 @@ static int parse_u64(const char *s, uint64_t *v)
 
 static const char *const marker_names[HX_MARKER_COUNT] = {"blue", "red", "yellow", "green"};
 
-static int write_json(const char *path, const hx_pose *pose, uint64_t frame,
-                      const hx_render_config *cfg, const hx_render_stereo *rig,
-                      const hx_render_truth *t, int board)
+static void write_json(FILE *f, const hx_pose *pose, uint64_t frame,
+                       const hx_render_config *cfg, const hx_render_stereo *rig,
+                       const hx_render_truth *t, int board)
 {
-    FILE *f = fopen(path, "w");
-    if (f == NULL)
-        return -1;
     fprintf(f, "{\n  \"scene\": \"%s\",\n", board ? "checkerboard" : "plate");
     fprintf(f, "  \"pose\": {\"x_mm\": %.6f, \"y_mm\": %.6f, \"z_mm\": %.6f, "
                "\"alpha_deg\": %.6f, \"beta_deg\": %.6f, \"gamma_deg\": %.6f},\n",
@@ -150,44 +158,224 @@ static int write_json(const char *path, const hx_pose *pose, uint64_t frame,
         fputs("  \"board\": {\"cols\": 9, \"rows\": 6, \"square_mm\": 25}\n", f);
     }
     fputs("}\n", f);
-    return fclose(f) == 0 ? 0 : -1;
 }
 
-/* The simulated set as the product's calibration file, through the one
- * writer of that format.  Nothing was fitted, so the RMS and epipolar
- * errors are unknown (NaN); the rig is derived as hx_vision_calib_load()
- * would, so that a set it could not use is refused here. */
-static int save_calib(const char *path, const hx_camsim_calib *c)
+/* One output file under a temporary name beside its final one. */
+typedef struct staged {
+    const char *path; /* final name; NULL: not wanted */
+    char *tmp;        /* temporary, NULL when none exists */
+} staged;
+
+static mode_t file_mode; /* 0666 less the umask, as fopen() would create */
+
+/* A new empty temporary beside st->path: "DIR/.NAME.XXXXXX" then suffix
+ * (the image writer picks the format from the extension). */
+static int stage_create(staged *st, const char *suffix)
 {
-    hx_vision_calib v;
-    memset(&v, 0, sizeof v);
-    v.image_width = c->image_width;
-    v.image_height = c->image_height;
-    v.square_mm = c->square_mm;
-    memcpy(v.K, c->K, sizeof v.K);
-    for (int s = 0; s < 2; s++) {
-        memcpy(v.D[s], c->D[s], sizeof c->D[s]);
-        v.n_dist[s] = (int)(sizeof c->D[s] / sizeof c->D[s][0]);
+    struct stat sb;
+    if (stat(st->path, &sb) == 0 && S_ISDIR(sb.st_mode)) {
+        fprintf(stderr, "hx-render: %s is a folder, not a file name\n", st->path);
+        return -1;
     }
-    memcpy(v.R, c->R, sizeof v.R);
-    memcpy(v.T, c->T, sizeof v.T);
-    memcpy(v.E, c->E, sizeof v.E);
-    memcpy(v.F, c->F, sizeof v.F);
-    memcpy(v.Rr, c->Rr, sizeof v.Rr);
-    memcpy(v.P, c->P, sizeof v.P);
-    memcpy(v.Q, c->Q, sizeof v.Q);
-    v.rms_px = NAN;
-    v.epipolar_px = NAN;
-    int rc = hx_vision_calib_rig(&v, &v.rig);
+    const char *slash = strrchr(st->path, '/');
+    const size_t dlen = slash != NULL ? (size_t)(slash - st->path) + 1 : 0;
+    const size_t len = strlen(st->path) + strlen(suffix) + 16;
+    st->tmp = malloc(len);
+    if (st->tmp == NULL) {
+        fprintf(stderr, "hx-render: %s: out of memory\n", st->path);
+        return -1;
+    }
+    snprintf(st->tmp, len, "%.*s.%s.XXXXXX%s", (int)dlen, st->path, st->path + dlen, suffix);
+    int fd = mkstemps(st->tmp, (int)strlen(suffix));
+    if (fd < 0) {
+        fprintf(stderr, "hx-render: %s: cannot create a temporary file beside it: %s\n",
+                st->path, strerror(errno));
+        free(st->tmp);
+        st->tmp = NULL;
+        return -1;
+    }
+    int rc = fchmod(fd, file_mode);
+    close(fd);
+    if (rc != 0) {
+        fprintf(stderr, "hx-render: %s: %s\n", st->tmp, strerror(errno));
+        return -1;
+    }
+    return 0;
+}
+
+static void stage_discard(staged *st, int n)
+{
+    for (int i = 0; i < n; i++) {
+        if (st[i].tmp != NULL)
+            unlink(st[i].tmp);
+        free(st[i].tmp);
+        st[i].tmp = NULL;
+    }
+}
+
+/* Renames every temporary into place, stopping at the first failure. */
+static int stage_commit(staged *st, int n)
+{
+    int done = 0;
+    for (int i = 0; i < n; i++) {
+        if (st[i].tmp == NULL)
+            continue;
+        if (rename(st[i].tmp, st[i].path) != 0) {
+            fprintf(stderr, "hx-render: cannot rename %s to %s: %s%s\n", st[i].tmp, st[i].path,
+                    strerror(errno),
+                    done ? " (the files before it in the set were already replaced)" : "");
+            stage_discard(st + i, n - i);
+            return -1;
+        }
+        free(st[i].tmp);
+        st[i].tmp = NULL;
+        done++;
+    }
+    return 0;
+}
+
+static uint32_t be32(const unsigned char *b)
+{
+    return (uint32_t)b[0] << 24 | (uint32_t)b[1] << 16 | (uint32_t)b[2] << 8 | (uint32_t)b[3];
+}
+
+/* 0 if path is a whole PNG: the signature, then chunks whose lengths lead
+ * exactly to an IEND chunk at the end of the file (the image writer may
+ * report success for a file a full disk cut short). */
+static int png_complete(const char *path)
+{
+    static const unsigned char sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    FILE *f = fopen(path, "rb");
+    if (f == NULL)
+        return -1;
+    unsigned char b[8];
+    int ok = fread(b, 1, 8, f) == 8 && memcmp(b, sig, 8) == 0, iend = 0;
+    while (ok && !iend) {
+        if (fread(b, 1, 8, f) != 8) {
+            ok = 0;
+            break;
+        }
+        iend = memcmp(b + 4, "IEND", 4) == 0;
+        ok = be32(b) <= 0x7fffffffu && fseek(f, (long)be32(b) + 4, SEEK_CUR) == 0;
+    }
+    /* fseek past the end succeeds: the position must be the size */
+    long at = ftell(f);
+    ok = ok && iend && fseek(f, 0, SEEK_END) == 0 && ftell(f) == at;
+    fclose(f);
+    return ok ? 0 : -1;
+}
+
+static int stage_png(staged *st, const uint8_t *bgr, int w, int h)
+{
+    if (stage_create(st, ".png") != 0)
+        return -1;
+    if (hx_camsim_write_png(st->tmp, bgr, w, h) != HX_OK || png_complete(st->tmp) != 0) {
+        fprintf(stderr, "hx-render: %s: cannot write the image (disk full?)\n", st->path);
+        return -1;
+    }
+    return 0;
+}
+
+static int stage_json(staged *st, const hx_pose *pose, uint64_t frame,
+                      const hx_render_config *cfg, const hx_render_stereo *rig,
+                      const hx_render_truth *t, int board)
+{
+    if (stage_create(st, "") != 0)
+        return -1;
+    FILE *f = fopen(st->tmp, "w");
+    if (f == NULL) {
+        fprintf(stderr, "hx-render: %s: %s\n", st->tmp, strerror(errno));
+        return -1;
+    }
+    write_json(f, pose, frame, cfg, rig, t, board);
+    errno = 0;
+    int bad = fflush(f) != 0 || ferror(f);
+    int e = errno;
+    if (fclose(f) != 0 && !bad) {
+        bad = 1;
+        e = errno;
+    }
+    if (bad)
+        fprintf(stderr, "hx-render: %s: write error: %s\n", st->path,
+                e ? strerror(e) : "output error");
+    return bad ? -1 : 0;
+}
+
+/* The simulated set as the product's calibration struct.  Nothing was
+ * fitted, so the RMS and epipolar errors are unknown (NaN); the rig is
+ * derived as hx_vision_calib_load() would, so that a set it could not use
+ * is refused here (exit 2, before anything is rendered). */
+static int to_vision_calib(const char *path, const hx_camsim_calib *c, hx_vision_calib *v)
+{
+    memset(v, 0, sizeof *v);
+    v->image_width = c->image_width;
+    v->image_height = c->image_height;
+    v->square_mm = c->square_mm;
+    memcpy(v->K, c->K, sizeof v->K);
+    for (int s = 0; s < 2; s++) {
+        memcpy(v->D[s], c->D[s], sizeof c->D[s]);
+        v->n_dist[s] = (int)(sizeof c->D[s] / sizeof c->D[s][0]);
+    }
+    memcpy(v->R, c->R, sizeof v->R);
+    memcpy(v->T, c->T, sizeof v->T);
+    memcpy(v->E, c->E, sizeof v->E);
+    memcpy(v->F, c->F, sizeof v->F);
+    memcpy(v->Rr, c->Rr, sizeof v->Rr);
+    memcpy(v->P, c->P, sizeof v->P);
+    memcpy(v->Q, c->Q, sizeof v->Q);
+    v->rms_px = NAN;
+    v->epipolar_px = NAN;
+    int rc = hx_vision_calib_rig(v, &v->rig);
     if (rc != HX_OK) {
         fprintf(stderr, "hx-render: %s: not written, P1/P2 give no usable rectified rig: %s\n",
                 path, hx_status_str(rc));
-        return 1;
+        return -1;
     }
+    return 0;
+}
+
+static int same(const double *a, const double *b, size_t n)
+{
+    for (size_t i = 0; i < n; i++)
+        if (!(fabs(a[i] - b[i]) <= 1e-9 * (1.0 + fabs(a[i]))))
+            return 0;
+    return 1;
+}
+
+/* The calibration through the one writer of that format, into a temporary,
+ * then read back: the writer does not see every write error, so a file
+ * that does not load as the same calibration (cut short) is refused. */
+static int stage_calib(staged *st, const hx_vision_calib *v)
+{
     char err[512];
-    if (hx_vision_calib_save(path, &v, err, sizeof err) != HX_OK) {
-        fprintf(stderr, "hx-render: %s\n", err);
-        return 1;
+    if (stage_create(st, "") != 0)
+        return -1;
+    if (hx_vision_calib_save(st->tmp, v, err, sizeof err) != HX_OK) {
+        fprintf(stderr, "hx-render: %s: not written: %s\n", st->path, err);
+        return -1;
+    }
+    static hx_vision_calib back;
+    int ok = hx_vision_calib_load(st->tmp, &back, err, sizeof err) == HX_OK &&
+             back.image_width == v->image_width && back.image_height == v->image_height &&
+             same(&back.square_mm, &v->square_mm, 1) && same(back.K[0], v->K[0], 9) &&
+             same(back.K[1], v->K[1], 9) &&
+             back.n_dist[0] == v->n_dist[0] && back.n_dist[1] == v->n_dist[1] &&
+             same(back.D[0], v->D[0], (size_t)v->n_dist[0]) &&
+             same(back.D[1], v->D[1], (size_t)v->n_dist[1]) && same(back.R, v->R, 9) &&
+             same(back.T, v->T, 3) && same(back.E, v->E, 9) && same(back.F, v->F, 9) &&
+             same(back.Rr[0], v->Rr[0], 9) && same(back.Rr[1], v->Rr[1], 9) &&
+             same(back.P[0], v->P[0], 12) && same(back.P[1], v->P[1], 12) &&
+             same(back.Q, v->Q, 16);
+    if (ok) {
+        /* the last lines hold no matrix: the file must still end with its newline */
+        FILE *f = fopen(st->tmp, "rb");
+        ok = f != NULL && fseek(f, -1, SEEK_END) == 0 && fgetc(f) == '\n';
+        if (f != NULL)
+            fclose(f);
+    }
+    if (!ok) {
+        fprintf(stderr, "hx-render: %s: cannot write the calibration (disk full?)\n", st->path);
+        return -1;
     }
     return 0;
 }
@@ -205,7 +393,7 @@ int main(int argc, char **argv)
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         const char *val = i + 1 < argc ? argv[i + 1] : NULL;
-        double v[6];
+        double v[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
         if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
             usage(stdout);
             return 0;
@@ -227,9 +415,11 @@ int main(int argc, char **argv)
             return 2;
         } else {
             int bad = 0;
+            const char *range = NULL; /* what the option takes, when bad says more */
             i++;
             if (strcmp(a, "--pose") == 0) {
                 bad = parse_list(val, v, 6);
+                range = "X,Y,Z,A,B,G: six numbers (mm, deg)";
                 pose.x_mm = (float)v[0];
                 pose.y_mm = (float)v[1];
                 pose.z_mm = (float)v[2];
@@ -240,25 +430,35 @@ int main(int argc, char **argv)
                 out_dir = val;
             } else if (strcmp(a, "--frame") == 0) {
                 bad = parse_u64(val, &frame);
+                range = "a whole number >= 0";
             } else if (strcmp(a, "--seed") == 0) {
                 bad = parse_u64(val, &cfg.seed);
+                range = "a whole number >= 0";
             } else if (strcmp(a, "--calib-seed") == 0) {
                 bad = parse_u64(val, &cerr.seed);
+                range = "a whole number >= 0";
             } else if (strcmp(a, "--marker-mm") == 0) {
-                bad = parse_list(val, &cfg.marker_diameter_mm, 1);
+                bad = parse_list(val, &cfg.marker_diameter_mm, 1) != 0 ||
+                      !(cfg.marker_diameter_mm > 0.0);
+                range = "a number of mm > 0";
             } else if (strcmp(a, "--tag-mm") == 0) {
-                bad = parse_list(val, &cfg.tag_size_mm, 1);
+                bad = parse_list(val, &cfg.tag_size_mm, 1) != 0 || !(cfg.tag_size_mm > 0.0);
+                range = "a number of mm > 0";
             } else if (strcmp(a, "--noise") == 0) {
-                bad = parse_list(val, &cfg.noise_sigma_dn, 1);
+                bad = parse_list(val, &cfg.noise_sigma_dn, 1) != 0 || !(cfg.noise_sigma_dn >= 0.0);
+                range = "a number of 8-bit levels >= 0";
             } else if (strcmp(a, "--supersample") == 0) {
-                bad = parse_list(val, v, 1);
-                cfg.supersample = (int)v[0];
+                uint64_t n_ss = 0;
+                bad = parse_u64(val, &n_ss) != 0 || n_ss < 1 || n_ss > 16;
+                cfg.supersample = (int)n_ss;
+                range = "a whole number 1..16";
             } else if (strcmp(a, "--calib-true") == 0) {
                 calib_true = val;
             } else if (strcmp(a, "--calib") == 0) {
                 calib_path = val;
             } else if (strcmp(a, "--calib-error") == 0) {
                 bad = parse_list(val, v, 4);
+                range = "B,F,C,R: four numbers";
                 cerr.baseline_mm = v[0];
                 cerr.focal_px = v[1];
                 cerr.principal_px = v[2];
@@ -268,7 +468,8 @@ int main(int argc, char **argv)
                 return 2;
             }
             if (bad) {
-                fprintf(stderr, "hx-render: bad value for %s: '%s'\n", a, val);
+                fprintf(stderr, "hx-render: bad value for %s: '%s'%s%s\n", a, val,
+                        range ? ": expected " : "", range ? range : "");
                 return 2;
             }
         }
@@ -301,8 +502,32 @@ int main(int argc, char **argv)
             frame = s.step;
     }
 
+    /* The calibrations first: a set that cannot be written is a usage
+     * error found before any rendering or any file. */
+    static hx_vision_calib vc[2];
+    hx_camsim_calib c;
+    int rc;
+    if (calib_true != NULL) {
+        rc = hx_camsim_true_calib(&rig, &c);
+        if (rc != HX_OK) {
+            fprintf(stderr, "hx-render: no true calibration of the rig: %s\n", hx_status_str(rc));
+            return 2;
+        }
+        if (to_vision_calib(calib_true, &c, &vc[0]) != 0)
+            return 2;
+    }
+    if (calib_path != NULL) {
+        rc = hx_camsim_calibrated(&rig, &cerr, &c, NULL);
+        if (rc != HX_OK) {
+            fprintf(stderr, "hx-render: bad --calib-error: %s\n", hx_status_str(rc));
+            return 2;
+        }
+        if (to_vision_calib(calib_path, &c, &vc[1]) != 0)
+            return 2;
+    }
+
     hx_render *r;
-    int rc = hx_render_create(&cfg, &rig, &r);
+    rc = hx_render_create(&cfg, &rig, &r);
     if (rc != HX_OK) {
         fprintf(stderr, "hx-render: bad settings: %s\n", hx_status_str(rc));
         return 2;
@@ -325,42 +550,40 @@ int main(int argc, char **argv)
         fprintf(stderr, "hx-render: cannot render the pose: %s\n", hx_status_str(rc));
         return 2;
     }
-    char path[4096];
-    const char *names[2] = {"left.png", "right.png"};
-    for (int s = 0; s < 2; s++) {
-        snprintf(path, sizeof path, "%s/%s", out_dir, names[s]);
-        if (hx_camsim_write_png(path, img[s], rig.cam[s].width_px, rig.cam[s].height_px) !=
-            HX_OK) {
-            fprintf(stderr, "hx-render: cannot write %s\n", path);
-            return 1;
-        }
-    }
-    snprintf(path, sizeof path, "%s/truth.json", out_dir);
-    if (write_json(path, &pose, frame, &cfg, &rig, &truth, board) != 0) {
-        fprintf(stderr, "hx-render: cannot write %s: %s\n", path, strerror(errno));
-        return 1;
-    }
-    hx_camsim_calib c;
-    if (calib_true != NULL) {
-        rc = hx_camsim_true_calib(&rig, &c);
-        if (rc != HX_OK) {
-            fprintf(stderr, "hx-render: no true calibration of the rig: %s\n", hx_status_str(rc));
+
+    file_mode = umask(0);
+    umask(file_mode);
+    file_mode = 0666 & ~file_mode;
+    enum { S_LEFT, S_RIGHT, S_TRUTH, S_CTRUE, S_CALIB, S_COUNT };
+    char paths[3][4096];
+    static const char *const names[3] = {"left.png", "right.png", "truth.json"};
+    staged st[S_COUNT];
+    memset(st, 0, sizeof st);
+    for (int k = 0; k < 3; k++) {
+        if ((size_t)snprintf(paths[k], sizeof paths[k], "%s/%s", out_dir, names[k]) >=
+            sizeof paths[k]) {
+            fprintf(stderr, "hx-render: --out '%s': path too long\n", out_dir);
             return 2;
         }
-        if (save_calib(calib_true, &c) != 0)
-            return 1;
+        st[k].path = paths[k];
     }
-    if (calib_path != NULL) {
-        rc = hx_camsim_calibrated(&rig, &cerr, &c, NULL);
-        if (rc != HX_OK) {
-            fprintf(stderr, "hx-render: bad --calib-error: %s\n", hx_status_str(rc));
-            return 2;
-        }
-        if (save_calib(calib_path, &c) != 0)
-            return 1;
+    st[S_CTRUE].path = calib_true;
+    st[S_CALIB].path = calib_path;
+    int bad = 0;
+    for (int s = 0; s < 2 && !bad; s++)
+        bad = stage_png(&st[s], img[s], rig.cam[s].width_px, rig.cam[s].height_px) != 0;
+    bad = bad || stage_json(&st[S_TRUTH], &pose, frame, &cfg, &rig, &truth, board) != 0;
+    for (int k = 0; k < 2 && !bad; k++)
+        if (st[S_CTRUE + k].path != NULL)
+            bad = stage_calib(&st[S_CTRUE + k], &vc[k]) != 0;
+    if (bad) {
+        fputs("hx-render: nothing written (existing files are left as they were)\n", stderr);
+        stage_discard(st, S_COUNT);
+    } else if (stage_commit(st, S_COUNT) != 0) {
+        bad = 1;
     }
     hx_render_destroy(r);
     free(img[0]);
     free(img[1]);
-    return 0;
+    return bad ? 1 : 0;
 }
