@@ -34,8 +34,8 @@ check "glob pairs: 13 used" grep -q '^pairs used: 13$' <<<"$out"
 rms=$(sed -n 's/^RMS reprojection error: \([0-9.]*\) px$/\1/p' <<<"$out")
 epi=$(sed -n 's/^mean epipolar error: \([0-9.]*\) px.*/\1/p' <<<"$out")
 echo "     rms $rms px, epipolar $epi px"
-check "RMS < 0.35 px" awk -v x="$rms" 'BEGIN { exit !(x > 0 && x < 0.35) }'
-check "epipolar < 1 px" awk -v x="$epi" 'BEGIN { exit !(x > 0 && x < 1) }'
+holds "RMS < 0.35 px ($rms)" 'x > 0 && x < 0.35' x="$rms"
+holds "epipolar < 1 px ($epi)" 'x > 0 && x < 1' x="$epi"
 check "YAML has every key" bash -c 'for k in image_width image_height K1 D1 K2 D2 R T E F R1 R2 P1 P2 Q rms_px epipolar_px; do grep -q "^$k:" "$1" || exit 1; done' _ "$TMP/glob.yaml"
 
 "$CAL" --board 9x6 --square-mm 1 --list "$D/stereo_calib.xml" --out "$TMP/xml.yaml" --quiet >/dev/null
@@ -92,7 +92,8 @@ t=$(sed -n 's/^t_mm: //p' <<<"$out"); a=$(sed -n 's/^zyx_deg (alpha beta gamma):
 r=$(sed -n 's/^rms_mm: //p' <<<"$out")
 check "robot: t = 100 200 300 ($t)" awk -v s="$t" 'BEGIN { split(s, v, " "); exit !(v[1] > 99.99 && v[1] < 100.01 && v[2] > 199.99 && v[2] < 200.01 && v[3] > 299.99 && v[3] < 300.01) }'
 check "robot: alpha = 90 deg ($a)" awk -v s="$a" 'BEGIN { split(s, v, " "); exit !(v[1] > 89.999 && v[1] < 90.001 && v[2]*v[2] < 1e-6 && v[3]*v[3] < 1e-6) }'
-check "robot: rms 0 ($r), yaml written" awk -v x="$r" -v f="$TMP/robot.yaml" 'BEGIN { exit !(x < 1e-3 && system("grep -q ^t_mm: " f) == 0) }'
+holds "robot: rms 0 ($r)" 'x < 1e-3' x="$r"
+check "robot: yaml written" grep -q '^t_mm:' "$TMP/robot.yaml"
 printf '0,0,0,0,0,0\n1,1,1,1,1,1\n2,2,2,2,2,2\n' >"$TMP/line.csv"
 err=$("$CAL" robot --pairs "$TMP/line.csv" 2>&1); rc=$?
 check "robot: collinear points refused" test $rc -eq 1 -a -n "$(grep "not all on a line" <<<"$err")"

@@ -279,12 +279,11 @@ bound true rigid_mk  "true calib, rigid: worst marker in {O}, mm" 0.3
 read -r tw _ < <(worst true raw_pos)
 read -r wl wla < <(least wrong raw_pos)
 read -r wh wha < <(worst wrong raw_pos)
-check "wrong calib, raw: every position error ($wl at pose $wla to $wh at pose $wha mm) > 0.5 mm and > 5x the true calib's worst ($tw)" \
-    awk -v a="$wl" -v t="$tw" 'BEGIN { exit !(a > 0.5 && a > 5 * t) }'
+holds "wrong calib, raw: every position error ($wl at pose $wla to $wh at pose $wha mm) > 0.5 mm and > 5x the true calib's worst ($tw)" \
+    'a > 0.5 && a > 5 * t' a="$wl" t="$tw"
 below "wrong calib, raw: |position error| (worst, pose $wha), mm" "$wh" 12
 read -r rl rla < <(least wrong rigid_pos)
-check "wrong calib, rigid: every position error still > 0.5 mm (least $rl at pose $rla)" \
-    awk -v a="$rl" 'BEGIN { exit !(a > 0.5) }'
+holds "wrong calib, rigid: every position error still > 0.5 mm (least $rl at pose $rla)" 'a > 0.5' a="$rl"
 read -r wa _ < <(worst wrong raw_ang)
 read -r ra rat < <(worst wrong rigid_ang)
 read -r ral _ < <(least wrong rigid_ang)
