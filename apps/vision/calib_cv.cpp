@@ -219,18 +219,13 @@ extern "C" int hx_calib_cv_undistort(const double K[9], const double *D, int n_d
 extern "C" int hx_calib_cv_write(const char *path, const hx_vision_calib *c, char *err,
                                  size_t err_size)
 {
-    std::FILE *probe = std::fopen(path, "w");
-    if (probe == nullptr) {
-        say(err, err_size, "%s: cannot write: %s", path, std::strerror(errno));
-        return HX_CALIB_EIO;
-    }
-    std::fclose(probe);
+    /* FileStorage does not report a failed write (a full disk leaves an
+     * empty file behind an OK), so the YAML is made in memory and written
+     * here, every step checked. */
+    std::string text;
     try {
-        cv::FileStorage fs(path, cv::FileStorage::WRITE | cv::FileStorage::FORMAT_YAML);
-        if (!fs.isOpened()) {
-            say(err, err_size, "%s: cannot open for writing", path);
-            return HX_CALIB_EIO;
-        }
+        cv::FileStorage fs(".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY |
+                                        cv::FileStorage::FORMAT_YAML);
         fs.writeComment("hexavis stereo calibration. x_r = R x_l + T; "
                         "lengths in units of square_mm; rectified with CALIB_ZERO_DISPARITY.");
         fs << "image_width" << c->image_width << "image_height" << c->image_height;
@@ -243,9 +238,24 @@ extern "C" int hx_calib_cv_write(const char *path, const hx_vision_calib *c, cha
         fs << "P1" << mat_of(c->P[0], 3, 4) << "P2" << mat_of(c->P[1], 3, 4);
         fs << "Q" << mat_of(c->Q, 4, 4);
         fs << "rms_px" << c->rms_px << "epipolar_px" << c->epipolar_px;
-        fs.release();
+        text = fs.releaseAndGetString();
     } catch (const cv::Exception &e) {
         say(err, err_size, "%s: cannot write: %s", path, e.what());
+        return HX_CALIB_EIO;
+    }
+    std::FILE *f = std::fopen(path, "w");
+    if (f == nullptr) {
+        say(err, err_size, "%s: cannot write: %s", path, std::strerror(errno));
+        return HX_CALIB_EIO;
+    }
+    bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size() && std::fflush(f) == 0;
+    int saved = errno;
+    if (std::fclose(f) != 0 && ok) {
+        ok = false;
+        saved = errno;
+    }
+    if (!ok) {
+        say(err, err_size, "%s: cannot write: %s", path, std::strerror(saved));
         return HX_CALIB_EIO;
     }
     return HX_OK;

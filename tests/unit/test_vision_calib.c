@@ -26,8 +26,10 @@
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
+#include <signal.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #define COLS 9
@@ -619,6 +621,36 @@ static void errors_name_their_cause(void **state)
                      HX_CALIB_EIO);
     assert_non_null(strstr(err, "/nonexistent/out.yaml"));
     assert_non_null(strstr(err, strerror(ENOENT)));
+
+    /* A write that fails (a file size limit, SIGXFSZ ignored: writes fail
+     * with EFBIG as they do on a full disk) is an error naming the file and
+     * the reason; the old file stays, no temporary is left. */
+    char keep[256], tmp[320];
+    tmp_path(keep, sizeof keep, "keep.yaml");
+    snprintf(tmp, sizeof tmp, "%s.tmp-%ld.yaml", keep, (long)getpid());
+    FILE *k = fopen(keep, "w");
+    assert_non_null(k);
+    fputs("old\n", k);
+    fclose(k);
+    struct rlimit lim_before, lim;
+    assert_int_equal(getrlimit(RLIMIT_FSIZE, &lim_before), 0);
+    lim = lim_before;
+    lim.rlim_cur = 512; /* the YAML takes a few kB */
+    void (*sig_before)(int) = signal(SIGXFSZ, SIG_IGN);
+    assert_int_equal(setrlimit(RLIMIT_FSIZE, &lim), 0);
+    int saved = hx_vision_calib_save(keep, &d->calib, err, sizeof err);
+    assert_int_equal(setrlimit(RLIMIT_FSIZE, &lim_before), 0);
+    signal(SIGXFSZ, sig_before);
+    assert_int_equal(saved, HX_CALIB_EIO);
+    assert_non_null(strstr(err, keep));
+    assert_non_null(strstr(err, strerror(EFBIG)));
+    k = fopen(keep, "r");
+    assert_non_null(k);
+    assert_non_null(fgets(line, sizeof line, k));
+    fclose(k);
+    assert_string_equal(line, "old\n");
+    assert_int_not_equal(access(tmp, F_OK), 0);
+    remove(keep);
 
     float nan_pt[2] = {NAN, 1.0f}, o[2];
     assert_int_equal(hx_vision_rectify_points(&d->loaded, HX_VISION_LEFT, nan_pt, 1, o),
