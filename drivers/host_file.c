@@ -2,7 +2,9 @@
 
 #include <errno.h>
 #include <stdio.h>
+#include <stdint.h>
 #include <stdlib.h>
+#include <string.h>
 
 int hx_host_read_file(const char *path, size_t max_bytes, char **text, size_t *len)
 {
@@ -40,4 +42,35 @@ int hx_host_read_file(const char *path, size_t max_bytes, char **text, size_t *l
     *text = buf;
     *len = n;
     return 0;
+}
+
+static uint32_t be32(const unsigned char *b)
+{
+    return (uint32_t)b[0] << 24 | (uint32_t)b[1] << 16 | (uint32_t)b[2] << 8 | (uint32_t)b[3];
+}
+
+int hx_host_png_complete(const char *path)
+{
+    static const unsigned char sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    if (path == NULL)
+        return -EINVAL;
+    FILE *f = fopen(path, "rb");
+    if (f == NULL)
+        return -errno;
+    unsigned char b[8];
+    int ok = fread(b, 1, 8, f) == 8 && memcmp(b, sig, 8) == 0, iend = 0;
+    while (ok && !iend) {
+        if (fread(b, 1, 8, f) != 8) {
+            ok = 0;
+            break;
+        }
+        iend = memcmp(b + 4, "IEND", 4) == 0;
+        /* the chunk's data and its CRC */
+        ok = be32(b) <= 0x7fffffffu && fseek(f, (long)be32(b) + 4, SEEK_CUR) == 0;
+    }
+    /* fseek past the end succeeds: the position must be the size */
+    long at = ftell(f);
+    ok = ok && iend && fseek(f, 0, SEEK_END) == 0 && ftell(f) == at;
+    fclose(f);
+    return ok ? 0 : -EIO;
 }

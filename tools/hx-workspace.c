@@ -7,6 +7,7 @@
  * a PNG into --out DIR: each under a temporary name in DIR, renamed into
  * place only once every file of the set is complete.
  */
+#include "hexavis/drivers/host_file.h"
 #include "hexavis/kinematics.h"
 #include "hexavis/pose.h"
 #include "hexavis/status.h"
@@ -365,38 +366,6 @@ static int out_commit(out_file *o, int n)
     return 0;
 }
 
-static uint32_t be32(const unsigned char *b)
-{
-    return (uint32_t)b[0] << 24 | (uint32_t)b[1] << 16 | (uint32_t)b[2] << 8 | (uint32_t)b[3];
-}
-
-/* 0 if path is a whole PNG: the signature, then chunks whose lengths lead
- * exactly to an IEND chunk at the end of the file (a file cut short by a
- * full disk fails this). */
-static int png_complete(const char *path)
-{
-    static const unsigned char sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-    FILE *f = fopen(path, "rb");
-    if (f == NULL)
-        return -1;
-    unsigned char b[8];
-    int ok = fread(b, 1, 8, f) == 8 && memcmp(b, sig, 8) == 0, iend = 0;
-    while (ok && !iend) {
-        if (fread(b, 1, 8, f) != 8) {
-            ok = 0;
-            break;
-        }
-        iend = memcmp(b + 4, "IEND", 4) == 0;
-        ok = be32(b) <= 0x7fffffffu && fseek(f, (long)be32(b) + 4, SEEK_CUR) == 0;
-    }
-    ok = ok && iend && fgetc(f) == EOF && !ferror(f);
-    /* fseek past the end succeeds: check the position against the size */
-    long at = ftell(f);
-    ok = ok && fseek(f, 0, SEEK_END) == 0 && ftell(f) == at;
-    fclose(f);
-    return ok ? 0 : -1;
-}
-
 /* Runs gnuplot on workspace.gp in dir, without a shell, the PNG going to a
  * temporary name there; renamed to workspace.png when gnuplot succeeded and
  * the file is whole.  0 done, 1 gnuplot not installed (no PNG), -1 failed. */
@@ -450,7 +419,7 @@ static int run_gnuplot(const char *dir)
         out_discard(&png, 1);
         return -1;
     }
-    if (png_complete(png.tmp) != 0) {
+    if (hx_host_png_complete(png.tmp) != 0) {
         fprintf(stderr, "hx-workspace: gnuplot wrote an incomplete PNG (disk full?): %s not "
                         "replaced\n", png.path);
         out_discard(&png, 1);

@@ -11,6 +11,7 @@
 #include "render.h"
 #include "truth.h"
 
+#include "hexavis/drivers/host_file.h"
 #include "hexavis/status.h"
 
 #include <errno.h>
@@ -234,42 +235,11 @@ static int stage_commit(staged *st, int n)
     return 0;
 }
 
-static uint32_t be32(const unsigned char *b)
-{
-    return (uint32_t)b[0] << 24 | (uint32_t)b[1] << 16 | (uint32_t)b[2] << 8 | (uint32_t)b[3];
-}
-
-/* 0 if path is a whole PNG: the signature, then chunks whose lengths lead
- * exactly to an IEND chunk at the end of the file (the image writer may
- * report success for a file a full disk cut short). */
-static int png_complete(const char *path)
-{
-    static const unsigned char sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-    FILE *f = fopen(path, "rb");
-    if (f == NULL)
-        return -1;
-    unsigned char b[8];
-    int ok = fread(b, 1, 8, f) == 8 && memcmp(b, sig, 8) == 0, iend = 0;
-    while (ok && !iend) {
-        if (fread(b, 1, 8, f) != 8) {
-            ok = 0;
-            break;
-        }
-        iend = memcmp(b + 4, "IEND", 4) == 0;
-        ok = be32(b) <= 0x7fffffffu && fseek(f, (long)be32(b) + 4, SEEK_CUR) == 0;
-    }
-    /* fseek past the end succeeds: the position must be the size */
-    long at = ftell(f);
-    ok = ok && iend && fseek(f, 0, SEEK_END) == 0 && ftell(f) == at;
-    fclose(f);
-    return ok ? 0 : -1;
-}
-
 static int stage_png(staged *st, const uint8_t *bgr, int w, int h)
 {
     if (stage_create(st, ".png") != 0)
         return -1;
-    if (hx_camsim_write_png(st->tmp, bgr, w, h) != HX_OK || png_complete(st->tmp) != 0) {
+    if (hx_camsim_write_png(st->tmp, bgr, w, h) != HX_OK || hx_host_png_complete(st->tmp) != 0) {
         fprintf(stderr, "hx-render: %s: cannot write the image (disk full?)\n", st->path);
         return -1;
     }

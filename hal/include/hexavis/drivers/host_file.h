@@ -1,6 +1,7 @@
 /**
  * @file host_file.h
- * @brief Reading a whole file on the host, for the programs' config files.
+ * @brief Files on the host: reading a whole one (the programs' config
+ *        files), checking that a written PNG is whole.
  */
 #ifndef HEXAVIS_DRIVERS_HOST_FILE_H
 #define HEXAVIS_DRIVERS_HOST_FILE_H
@@ -24,6 +25,16 @@ extern "C" {
  * @retval other   the negative errno of opening or reading the file
  */
 int hx_host_read_file(const char *path, size_t max_bytes, char **text, size_t *len);
+
+/**
+ * @brief Whether path holds a whole PNG: the signature, then chunks whose
+ *        lengths lead exactly to an IEND chunk at the end of the file.  An
+ *        image writer may report success for a file a full disk cut short.
+ * @retval 0       a whole PNG
+ * @retval -EIO    not a PNG, or cut short, or longer than its chunks
+ * @retval other   the negative errno of opening the file
+ */
+int hx_host_png_complete(const char *path);
 
 #ifdef __cplusplus
 }
