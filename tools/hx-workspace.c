@@ -8,6 +8,7 @@
  * place only once every file of the set is complete.
  */
 #include "hexavis/drivers/host_file.h"
+#include "hexavis/drivers/host_out.h"
 #include "hexavis/kinematics.h"
 #include "hexavis/pose.h"
 #include "hexavis/status.h"
@@ -273,96 +274,34 @@ static void usage(FILE *f)
             (double)t.helix_height_mm, (double)t.helix_turns);
 }
 
-/* One output file: written under a temporary name in its final directory
- * (mkstemp, so nothing already there is touched) and renamed into place only
- * when the whole set is complete. */
-typedef struct out_file {
-    char path[4096]; /* final name */
-    char tmp[4096];  /* temporary name, "" when none exists */
-    FILE *f;
-} out_file;
-
-static mode_t file_mode; /* 0666 less the umask, as fopen() would create */
-
-static int out_open(out_file *o, const char *dir, const char *name)
+/* DIR/NAME, opened by hx_host_out_open() (a temporary beside it, renamed
+ * into place only when the whole set is complete). */
+static int out_open(hx_host_out *o, const char *dir, const char *name)
 {
-    o->f = NULL;
-    o->tmp[0] = '\0';
-    if ((size_t)snprintf(o->path, sizeof o->path, "%s/%s", dir, name) >= sizeof o->path ||
-        (size_t)snprintf(o->tmp, sizeof o->tmp, "%s/.%s.XXXXXX", dir, name) >= sizeof o->tmp) {
+    char path[HX_HOST_OUT_PATH_MAX], msg[2 * HX_HOST_OUT_PATH_MAX];
+    if ((size_t)snprintf(path, sizeof path, "%s/%s", dir, name) >= sizeof path) {
         fprintf(stderr, "hx-workspace: --out '%s': path too long\n", dir);
-        o->tmp[0] = '\0';
         return -1;
     }
-    struct stat sb;
-    if (stat(o->path, &sb) == 0 && S_ISDIR(sb.st_mode)) {
-        fprintf(stderr, "hx-workspace: %s is a folder: it cannot be replaced by the file\n",
-                o->path);
-        o->tmp[0] = '\0';
-        return -1;
-    }
-    int fd = mkstemp(o->tmp);
-    if (fd < 0) {
-        fprintf(stderr, "hx-workspace: %s: cannot create a temporary file for %s: %s\n", dir,
-                name, strerror(errno));
-        o->tmp[0] = '\0';
-        return -1;
-    }
-    if (fchmod(fd, file_mode) != 0 || (o->f = fdopen(fd, "w")) == NULL) {
-        fprintf(stderr, "hx-workspace: %s: %s\n", o->tmp, strerror(errno));
-        close(fd);
+    if (hx_host_out_open(o, path, NULL, msg, sizeof msg) != 0) {
+        fprintf(stderr, "hx-workspace: %s\n", msg);
         return -1;
     }
     return 0;
 }
 
-/* Flush and close; 0 if every byte reached the file. */
-static int out_close(out_file *o)
+/* gnuplot's single-quoted string of s: only a quote is special (doubled). */
+static int gnuplot_quote(char *dst, size_t size, const char *s)
 {
-    if (o->f == NULL)
-        return -1;
-    errno = 0;
-    int bad = fflush(o->f) != 0 || ferror(o->f);
-    int e = errno;
-    if (fclose(o->f) != 0 && !bad) {
-        bad = 1;
-        e = errno;
-    }
-    o->f = NULL;
-    if (bad)
-        fprintf(stderr, "hx-workspace: %s: write error: %s; no file of the set replaced\n", o->path,
-                e ? strerror(e) : "output error");
-    return bad ? -1 : 0;
-}
-
-/* Removes what is left of the temporaries. */
-static void out_discard(out_file *o, int n)
-{
-    for (int i = 0; i < n; i++) {
-        if (o[i].f != NULL)
-            fclose(o[i].f);
-        o[i].f = NULL;
-        if (o[i].tmp[0] != '\0')
-            unlink(o[i].tmp);
-        o[i].tmp[0] = '\0';
-    }
-}
-
-/* Renames every temporary into place; stops at the first failure. */
-static int out_commit(out_file *o, int n)
-{
-    for (int i = 0; i < n; i++) {
-        if (rename(o[i].tmp, o[i].path) != 0) {
-            fprintf(stderr, "hx-workspace: cannot rename %s to %s: %s\n", o[i].tmp, o[i].path,
-                    strerror(errno));
-            if (i > 0)
-                fprintf(stderr, "hx-workspace: (%d of the %d files were already replaced)\n", i,
-                        n);
-            out_discard(o + i, n - i);
+    size_t n = 0;
+    for (; *s != '\0'; s++) {
+        if (n + 3 >= size)
             return -1;
-        }
-        o[i].tmp[0] = '\0';
+        if (*s == '\'')
+            dst[n++] = '\'';
+        dst[n++] = *s;
     }
+    dst[n] = '\0';
     return 0;
 }
 
@@ -371,22 +310,24 @@ static int out_commit(out_file *o, int n)
  * the file is whole.  0 done, 1 gnuplot not installed (no PNG), -1 failed. */
 static int run_gnuplot(const char *dir)
 {
-    out_file png;
+    static hx_host_out png;
+    char msg[2 * HX_HOST_OUT_PATH_MAX];
     if (out_open(&png, dir, "workspace.png") != 0)
         return -1;
-    fclose(png.f);
-    png.f = NULL;
-    /* the temporary's name inside dir: ".workspace.png." and mkstemp's
-     * letters and digits, so it needs no quoting in the gnuplot string */
-    const char *base = strrchr(png.tmp, '/') + 1;
-    char var[128];
-    snprintf(var, sizeof var, "hx_png='%s'", base);
+    /* gnuplot writes the temporary by its name, absolute: gnuplot runs in dir */
+    char quoted[2 * HX_HOST_OUT_PATH_MAX], var[2 * HX_HOST_OUT_PATH_MAX + 16];
+    if (gnuplot_quote(quoted, sizeof quoted, png.file) != 0) {
+        fprintf(stderr, "hx-workspace: %s: path too long\n", png.file);
+        hx_host_out_discard(&png);
+        return -1;
+    }
+    snprintf(var, sizeof var, "hx_png='%s'", quoted);
     fflush(stdout);
     fflush(stderr);
     pid_t pid = fork();
     if (pid < 0) {
         fprintf(stderr, "hx-workspace: cannot run gnuplot: %s\n", strerror(errno));
-        out_discard(&png, 1);
+        hx_host_out_discard(&png);
         return -1;
     }
     if (pid == 0) {
@@ -402,30 +343,36 @@ static int run_gnuplot(const char *dir)
     while (waitpid(pid, &st, 0) < 0)
         if (errno != EINTR) {
             fprintf(stderr, "hx-workspace: waiting for gnuplot: %s\n", strerror(errno));
-            out_discard(&png, 1);
+            hx_host_out_discard(&png);
             return -1;
         }
     if (WIFEXITED(st) && WEXITSTATUS(st) == 127) {
         fprintf(stderr, "hx-workspace: gnuplot is not installed: no %s (the data and the script "
-                        "are written)\n", png.path);
-        out_discard(&png, 1);
+                        "are written)\n", png.name);
+        hx_host_out_discard(&png);
         return 1;
     }
     if (!WIFEXITED(st) || WEXITSTATUS(st) != 0) {
         fprintf(stderr, "hx-workspace: gnuplot failed on %s/workspace.gp (%s %d): no %s "
                         "written; the data and the script are kept\n", dir,
                 WIFEXITED(st) ? "exit status" : "signal",
-                WIFEXITED(st) ? WEXITSTATUS(st) : WTERMSIG(st), png.path);
-        out_discard(&png, 1);
+                WIFEXITED(st) ? WEXITSTATUS(st) : WTERMSIG(st), png.name);
+        hx_host_out_discard(&png);
         return -1;
     }
-    if (hx_host_png_complete(png.tmp) != 0) {
+    /* a device (direct) cannot be read back */
+    if (!png.direct && hx_host_png_complete(png.file) != 0) {
         fprintf(stderr, "hx-workspace: gnuplot wrote an incomplete PNG (disk full?): %s not "
-                        "replaced\n", png.path);
-        out_discard(&png, 1);
+                        "replaced\n", png.name);
+        hx_host_out_discard(&png);
         return -1;
     }
-    return out_commit(&png, 1);
+    if (hx_host_out_commit(&png, msg, sizeof msg) != 0) {
+        fprintf(stderr, "hx-workspace: %s\n", msg);
+        hx_host_out_discard(&png);
+        return -1;
+    }
+    return 0;
 }
 
 int main(int argc, char **argv)
@@ -476,9 +423,6 @@ int main(int argc, char **argv)
         fprintf(stderr, "hx-workspace: geometry rejected: %s\n", hx_status_str(rc));
         return 1;
     }
-    file_mode = umask(0);
-    umask(file_mode);
-    file_mode = 0666 & ~file_mode;
     if (mkdir(out, 0777) != 0 && errno != EEXIST) {
         fprintf(stderr, "hx-workspace: %s: %s\n", out, strerror(errno));
         return 1;
@@ -524,17 +468,17 @@ int main(int argc, char **argv)
     enum { F_SLICES, F_RAYS, F_TRAJ, F_GP, F_COUNT };
     static const char *const fnames[F_COUNT] = {"workspace_slices.dat", "workspace_rays.dat",
                                                 "workspace_traj.dat", "workspace.gp"};
-    out_file of[F_COUNT];
-    memset(of, 0, sizeof of);
+    static hx_host_out of[F_COUNT];
     for (int i = 0; i < F_COUNT; i++)
         if (out_open(&of[i], out, fnames[i]) != 0) {
-            out_discard(of, F_COUNT);
+            hx_host_out_discard_set(of, F_COUNT);
             return 1;
         }
-    FILE *fs = of[F_SLICES].f, *fr = of[F_RAYS].f, *ft = of[F_TRAJ].f, *fg = of[F_GP].f;
-    fprintf(fs, "# z_mm r_in_mm r_out_mm min_tilt_deg  (level plate; r_in: a full circle "
-                "about the axis is reachable)\n");
-    fprintf(fr, "# boundary of the level-plate workspace, one block per z: x_mm y_mm z_mm\n");
+    hx_host_out *fs = &of[F_SLICES], *fr = &of[F_RAYS], *ft = &of[F_TRAJ], *fg = &of[F_GP];
+    hx_host_out_printf(fs, "# z_mm r_in_mm r_out_mm min_tilt_deg  (level plate; r_in: a full "
+                           "circle about the axis is reachable)\n");
+    hx_host_out_printf(fr, "# boundary of the level-plate workspace, one block per z: "
+                           "x_mm y_mm z_mm\n");
     int counts[4] = {0, 0, 0, 0}, nslices = 0;
     double best_r = 0.0, best_r_z = 0.0, vol_mm3 = 0.0;
     printf("\n   z mm   r_in mm  r_out mm  tilt deg\n");
@@ -545,7 +489,7 @@ int main(int argc, char **argv)
             continue;
         double rin = R_MAX_MM, rout = 0.0, area = 0.0, rprev = 0.0, r0 = 0.0;
         if (!first)
-            fprintf(fr, "\n\n");
+            hx_host_out_printf(fr, "\n\n");
         first = 0;
         for (int k = 0; k <= N_AZ; k++) {
             double az = 2.0 * M_PI * k / N_AZ;
@@ -562,12 +506,12 @@ int main(int argc, char **argv)
             if (k > 0)
                 area += 0.5 * r * rprev * sin(2.0 * M_PI / N_AZ);
             rprev = r;
-            fprintf(fr, "%.2f %.2f %.2f\n", r * cos(az), r * sin(az), z);
+            hx_host_out_printf(fr, "%.2f %.2f %.2f\n", r * cos(az), r * sin(az), z);
         }
         vol_mm3 += area * dz;
         nslices++;
         double tilt = min_tilt_deg(&g, c);
-        fprintf(fs, "%.2f %.2f %.2f %.2f\n", z, rin, rout, tilt);
+        hx_host_out_printf(fs, "%.2f %.2f %.2f %.2f\n", z, rin, rout, tilt);
         if (fmod(z + 1e-6, 10.0) < dz - 1e-6 || dz >= 10.0)
             printf("  %6.1f  %7.1f  %7.1f  %7.1f\n", z, rin, rout, tilt);
         if (rin > best_r) {
@@ -586,26 +530,26 @@ int main(int argc, char **argv)
     traj_stats sw, hx;
     traj_init(&sw);
     traj_init(&hx);
-    fprintf(ft, "# x_mm y_mm z_mm  (block 0: height sweep, block 1: helix)\n");
+    hx_host_out_printf(ft, "# x_mm y_mm z_mm  (block 0: height sweep, block 1: helix)\n");
     hx_traj_config traj = hx_traj_default_config(&g.home);
     for (int k = 0; k < traj.sweep_count; k++) {
         hx_pose p;
         hx_traj_sweep(&traj, k, &p);
         traj_add(&sw, &g, p, 1);
-        fprintf(ft, "%.2f %.2f %.2f\n", p.x_mm, p.y_mm, p.z_mm);
+        hx_host_out_printf(ft, "%.2f %.2f %.2f\n", p.x_mm, p.y_mm, p.z_mm);
     }
-    fprintf(ft, "\n\n");
+    hx_host_out_printf(ft, "\n\n");
     for (int k = 0; k < HELIX_N; k++) {
         hx_pose p;
         hx_traj_helix(&traj, (float)k / (HELIX_N - 1), &p);
         traj_add(&hx, &g, p, k % 4 == 0);
-        fprintf(ft, "%.2f %.2f %.2f\n", p.x_mm, p.y_mm, p.z_mm);
+        hx_host_out_printf(ft, "%.2f %.2f %.2f\n", p.x_mm, p.y_mm, p.z_mm);
     }
     printf("\n");
     traj_print("height sweep (60 poses)", &sw);
     traj_print("helix", &hx);
 
-    fprintf(fg,
+    hx_host_out_printf(fg,
             "# gnuplot script written by hx-workspace; run it in the output directory.\n"
             "set terminal pngcairo size 1400,1000 font ',10'\n"
             "# hx-workspace sets hx_png to a temporary name, renamed when complete\n"
@@ -641,11 +585,10 @@ int main(int argc, char **argv)
             g.base_radius_mm, g.plate_radius_mm, g.arm_mm, g.rod_mm, g.theta_min_rad[0] / DEG,
             g.theta_max_rad[0] / DEG, g.rod_cone_max_rad / DEG, nslices - 1,
             (int)fmax(1.0, floor(20.0 / dz + 0.5)), N_AZ / 2);
-    int bad = 0;
-    for (int i = 0; i < F_COUNT && !bad; i++)
-        bad = out_close(&of[i]) != 0;
-    if (bad || out_commit(of, F_COUNT) != 0) {
-        out_discard(of, F_COUNT);
+    char msg[2 * HX_HOST_OUT_PATH_MAX];
+    if (hx_host_out_commit_set(of, F_COUNT, msg, sizeof msg) != 0) {
+        fprintf(stderr, "hx-workspace: %s\n", msg);
+        hx_host_out_discard_set(of, F_COUNT);
         return 1;
     }
     printf("\nwrote %s/workspace_{slices,rays,traj}.dat and %s/workspace.gp\n", out, out);

@@ -1,8 +1,8 @@
 /*
  * hexa-ctl settings: defaults, the INI file (apps/hexa-ctl.ini documents
  * every key), the command line (the same keys, parsed and range-checked by
- * the same code) and the checks made before the bus is touched, including
- * the output files (the CSV logs), which are prepared then too.
+ * the same code) and the checks made before the bus is touched.  The output
+ * files (the CSV logs) are hexavis/drivers/host_out.h's.
  */
 #ifndef HEXA_CTL_CONFIG_H
 #define HEXA_CTL_CONFIG_H
@@ -11,11 +11,9 @@
 #include "hexavis/outer.h"
 #include "hexavis/pose.h"
 
-#include <limits.h>
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
-#include <stdio.h>
 
 #define CTL_ARMS 6
 
@@ -151,64 +149,5 @@ bool ctl_control_is_hybrid(ctl_control c);
  * unusable [geometry], the key whose value alone makes it so).
  */
 int ctl_config_finish(ctl_config *c, char *msg, size_t msg_size);
-
-/*
- * An output file (a CSV log) that never leaves NAME half-written: it is
- * written to a temporary NAME.part-XXXXXX beside NAME (links followed) and
- * renamed over NAME by ctl_out_close(keep = true); with keep = false the
- * temporary is removed and NAME is as it was.  A NAME that exists and is
- * not a regular file (/dev/null, /dev/full, a FIFO) is written directly.
- * Every write's result is kept: the first failure's errno stays in err and
- * later writes are skipped.
- */
-typedef struct ctl_out {
-    const char *what;       /* "--log": the option, for messages */
-    const char *path;       /* NAME as given */
-    char final[PATH_MAX];   /* NAME, links followed: what the temporary becomes */
-    char tmp[PATH_MAX];     /* the temporary; "" when NAME is written directly */
-    FILE *f;                /* NULL: not open */
-    int err;                /* errno of the first failed write, flush or close; 0 */
-} ctl_out;
-
-/*
- * Where an output file named path would go: final is path with its
- * directory (and path itself, when it is a link) resolved.  Fails, with
- * "what path: reason" in msg, when the directory does not exist, path is a
- * directory or a link to nothing, or it exists and cannot be written.
- * *direct is true when path exists and is not a regular file.
- */
-int ctl_out_resolve(const char *what, const char *path, char *final, size_t final_size,
-                    bool *direct, char *msg, size_t msg_size);
-
-/* Open o (see ctl_out): the temporary is created now, so that a directory
- * that takes no file is reported before the bus is opened.  buf (may be
- * NULL) becomes the stream's buffer.  Non-zero with msg on failure. */
-int ctl_out_open(ctl_out *o, const char *what, const char *path, char *buf, size_t buf_size,
-                 char *msg, size_t msg_size);
-
-/* fprintf to o; a failure is kept in o->err (see ctl_out). */
-#if defined(__GNUC__)
-__attribute__((format(printf, 2, 3)))
-#endif
-void ctl_out_printf(ctl_out *o, const char *fmt, ...);
-
-/* Push what is buffered to the file; non-zero (and o->err) on failure. */
-int ctl_out_flush(ctl_out *o);
-
-/* "--log NAME: write failed: REASON" of o->err. */
-void ctl_out_error(const ctl_out *o, char *msg, size_t msg_size);
-
-/*
- * Finish o: with keep, flush, sync, close and rename the temporary over
- * NAME; without, close and remove the temporary.  After a failed write
- * (o->err) the temporary is not renamed but kept, with what it holds, and
- * msg names it.  Returns 0, or non-zero with msg.  A closed or never
- * opened o returns 0.
- */
-int ctl_out_close(ctl_out *o, bool keep, char *msg, size_t msg_size);
-
-/* Can a file be created beside path (path resolved as by ctl_out_resolve)?
- * Tried by creating and removing a temporary there. */
-int ctl_out_probe(const char *what, const char *path, char *msg, size_t msg_size);
 
 #endif

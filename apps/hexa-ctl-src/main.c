@@ -15,8 +15,8 @@
  * written.
  *
  * The logs never leave a file half-written or lost: each is written to a
- * temporary beside its name (config.h, ctl_out) created before the bus is
- * opened, and renamed over the name when the run ends, whatever ended it,
+ * temporary beside its name (hexavis/drivers/host_out.h) created before the
+ * bus is opened, and renamed over the name when the run ends, whatever ended it,
  * once the control loop has started; a run that ends before that removes
  * them (they would hold their header only) and leaves the names as they
  * were.  A log that cannot be written stops the motion as a fault does.
@@ -36,6 +36,7 @@
 #include "hexavis/co_sync.h"
 #include "hexavis/drivers/can_socketcan.h"
 #include "hexavis/drivers/clock_posix.h"
+#include "hexavis/drivers/host_out.h"
 #include "hexavis/hal/can.h"
 #include "hexavis/hal/clock.h"
 #include "hexavis/ini.h"
@@ -81,7 +82,7 @@ static hx_hb_node hb_nodes[N];
 static hx_sync sync_prod;
 
 static int fault_count;
-static char first_fault[PATH_MAX + 100];
+static char first_fault[HX_HOST_OUT_PATH_MAX + 100];
 static bool boot_phase = true;
 
 static uint64_t now_ns(void)
@@ -98,7 +99,7 @@ __attribute__((format(printf, 1, 2)))
 #endif
 static void fault(const char *fmt, ...)
 {
-    char msg[PATH_MAX + 100];
+    char msg[HX_HOST_OUT_PATH_MAX + 100];
     va_list ap;
     va_start(ap, fmt);
     vsnprintf(msg, sizeof msg, fmt, ap);
@@ -272,18 +273,18 @@ static int check_pose(const hx_pose *p, char *why, size_t size)
 
 /* ---- logs ------------------------------------------------------------------ */
 
-static ctl_out out_log, out_vlog;  /* --log, --vision-log */
+static hx_host_out out_log, out_vlog;  /* --log, --vision-log */
 static ctl_vision *vision;
 static bool bus_open;
 
-static void log_pose(ctl_out *o, const hx_pose *p)
+static void log_pose(hx_host_out *o, const hx_pose *p)
 {
-    ctl_out_printf(o, ",%.4f,%.4f,%.4f,%.5f,%.5f,%.5f", (double)p->x_mm, (double)p->y_mm,
-                   (double)p->z_mm, p->alpha_rad * RAD2DEG, p->beta_rad * RAD2DEG,
-                   p->gamma_rad * RAD2DEG);
+    hx_host_out_printf(o, ",%.4f,%.4f,%.4f,%.5f,%.5f,%.5f", (double)p->x_mm, (double)p->y_mm,
+                       (double)p->z_mm, p->alpha_rad * RAD2DEG, p->beta_rad * RAD2DEG,
+                       p->gamma_rad * RAD2DEG);
 }
 
-static void log_measurement(ctl_out *o, const ctl_vision_reply *r, bool used,
+static void log_measurement(hx_host_out *o, const ctl_vision_reply *r, bool used,
                             const ctl_seq_update *up, double t_s)
 {
     /* the reason is free text: quoted, its quotes doubled (RFC 4180) */
@@ -295,20 +296,21 @@ static void log_measurement(ctl_out *o, const ctl_vision_reply *r, bool used,
         reason[n++] = *c;
     }
     reason[n] = '\0';
-    ctl_out_printf(o, "%.6f,%llu,%d,%d,%s,\"%s\"", t_s,
-                   (unsigned long long)(r->status == 0 ? r->grab_cycle : r->job.cycle),
-                   r->job.point, r->job.iteration,
-                   r->status != 0 ? "failed" : used ? "ok" : "rejected", reason);
+    hx_host_out_printf(o, "%.6f,%llu,%d,%d,%s,\"%s\"", t_s,
+                       (unsigned long long)(r->status == 0 ? r->grab_cycle : r->job.cycle),
+                       r->job.point, r->job.iteration,
+                       r->status != 0 ? "failed" : used ? "ok" : "rejected", reason);
     log_pose(o, &r->job.desired);
     log_pose(o, &r->raw);
     log_pose(o, &r->measured);
     log_pose(o, &up->reference_after);
     if (used)
-        ctl_out_printf(o, ",%.4f,%.5f", (double)up->step.error_mm, up->step.error_rad * RAD2DEG);
+        hx_host_out_printf(o, ",%.4f,%.5f", (double)up->step.error_mm,
+                           up->step.error_rad * RAD2DEG);
     else
-        ctl_out_printf(o, ",,");
-    ctl_out_printf(o, ",%.5g,%.5g,%d,%.3f,%.3f\n", (double)r->j_raw, (double)r->j_adj,
-                   r->accepted, r->t_adjust_ms, r->t_total_ms);
+        hx_host_out_printf(o, ",,");
+    hx_host_out_printf(o, ",%.5g,%.5g,%d,%.3f,%.3f\n", (double)r->j_raw, (double)r->j_adj,
+                       r->accepted, r->t_adjust_ms, r->t_total_ms);
 }
 
 /*
@@ -318,13 +320,15 @@ static void log_measurement(ctl_out *o, const ctl_vision_reply *r, bool used,
  * i.e. a quick stop (disabling operation mid-motion would drop the torque
  * under the load); once they are stopping it is only reported.
  */
-static void check_log(ctl_out *o, bool *reported, bool stopping, int *exit_code)
+static void check_log(const char *what, hx_host_out *o, bool *reported, bool stopping,
+                      int *exit_code)
 {
     if (o->err == 0 || *reported)
         return;
     *reported = true;
-    char m[PATH_MAX + 100];
-    ctl_out_error(o, m, sizeof m);
+    char e[HX_HOST_OUT_PATH_MAX + 100], m[HX_HOST_OUT_PATH_MAX + 120];
+    hx_host_out_error(o, e, sizeof e);
+    snprintf(m, sizeof m, "%s %s", what, e);
     if (*exit_code == EXIT_DONE && fault_count == 0)
         *exit_code = EXIT_OUTPUT;
     if (stopping)
@@ -333,16 +337,33 @@ static void check_log(ctl_out *o, bool *reported, bool stopping, int *exit_code)
         fault("%s", m);
 }
 
+/*
+ * The end of a run that began: the log is renamed over its name.  After a
+ * failed write its name is left as it was and what was written stays in the
+ * temporary, which the message names.
+ */
+static int finish_log(const char *what, hx_host_out *o)
+{
+    char m[2 * HX_HOST_OUT_PATH_MAX + 100];
+    int rc = hx_host_out_close(o, m, sizeof m);
+    if (rc != 0 && !o->direct)
+        fprintf(stderr, "hexa-ctl: %s %s; %s is as it was, what was written is in %s\n", what, m,
+                o->name, o->file);
+    else if (rc != 0 || (rc = hx_host_out_commit(o, m, sizeof m)) != 0)
+        fprintf(stderr, "hexa-ctl: %s %s\n", what, m);
+    return rc;
+}
+
 /* A run that ends before its control loop began keeps nothing: the logs
  * (their headers only) are removed, the names stay as they were, and no
  * video was started. */
 static int abandon(int code)
 {
-    char m[PATH_MAX + 100];
+    char m[HX_HOST_OUT_PATH_MAX + 100];
     ctl_vision_stop(vision, m, sizeof m);
     vision = NULL;
-    ctl_out_close(&out_log, false, m, sizeof m);
-    ctl_out_close(&out_vlog, false, m, sizeof m);
+    hx_host_out_discard(&out_log);
+    hx_host_out_discard(&out_vlog);
     if (bus_open)
         hx_can_close(bus);
     bus_open = false;
@@ -411,7 +432,7 @@ static void usage(FILE *f)
           "      --vision-log FILE CSV, one row per measurement: x_d, x_c before and\n"
           "                        after adjustment, x_r after the update, J, timing\n"
           "  -h, --help            this text\n"
-          "Logs: each is written to FILE.part-XXXXXX beside FILE (created, with its\n"
+          "Logs: each is written to .FILE.part-XXXXXX beside FILE (created, with its\n"
           "header, before the bus is opened: a directory that is missing or takes no\n"
           "file is exit 2) and renamed over FILE when the run ends, however it ends\n"
           "(done, signal or fault: a fault's log is kept), once the control loop has\n"
@@ -419,8 +440,8 @@ static void usage(FILE *f)
           "leaves FILE as it was.  A write that fails (a full disk) is reported with\n"
           "the file and the reason, stops the motion as a fault does (quick stop) and\n"
           "ends the run with exit 4; FILE is then left as it was and what was written\n"
-          "stays in FILE.part-XXXXXX.  A FILE that is not a regular file (/dev/null, a\n"
-          "FIFO) is written directly.  The video is likewise finished under its name\n"
+          "stays in .FILE.part-XXXXXX.  A FILE that is not a regular file (/dev/null,\n"
+          "a FIFO) is written directly.  The video is likewise finished under its name\n"
           "at the end of the run only (it is started once the drives are up).\n"
           "Exit status: 0 trajectory done, or stopped by SIGINT/SIGTERM after a\n"
           "quick stop; 1 a fault (heartbeat lost, EMCY, drive fault, following error,\n"
@@ -471,7 +492,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "hexa-ctl: unexpected argument '%s'\n", argv[optind]);
         return EXIT_USAGE;
     }
-    char msg[PATH_MAX + 400];
+    char msg[2 * HX_HOST_OUT_PATH_MAX + 400];
     if (config_path != NULL && ctl_config_load(&cfg, config_path, msg, sizeof msg) != 0) {
         fprintf(stderr, "%s\n", msg);
         return EXIT_USAGE;
@@ -534,16 +555,16 @@ int main(int argc, char **argv)
     /* The outputs, before anything else touches the outside: two of them
      * naming one file would leave only one. */
     {
-        char finals[3][PATH_MAX];
+        char finals[3][HX_HOST_OUT_PATH_MAX];
         const char *names[3] = {"--log", "--vision-log", "[vision] video"};
         const char *given[3] = {log_path, vlog_path, hybrid && cfg.video_path[0] ? cfg.video_path : NULL};
         for (int k = 0; k < 3; k++) {
             bool direct;
             if (given[k] == NULL)
                 continue;
-            if (ctl_out_resolve(names[k], given[k], finals[k], sizeof finals[k], &direct, msg,
-                                sizeof msg) != 0) {
-                fprintf(stderr, "hexa-ctl: %s\n", msg);
+            if (hx_host_out_resolve(given[k], finals[k], sizeof finals[k], &direct, msg,
+                                    sizeof msg) != 0) {
+                fprintf(stderr, "hexa-ctl: %s %s\n", names[k], msg);
                 return EXIT_USAGE;
             }
             for (int j = 0; j < k; j++)
@@ -556,37 +577,40 @@ int main(int argc, char **argv)
     }
     if (log_path != NULL) {
         static char logbuf[1 << 20];
-        if (ctl_out_open(&out_log, "--log", log_path, logbuf, sizeof logbuf, msg, sizeof msg) != 0) {
-            fprintf(stderr, "hexa-ctl: %s\n", msg);
+        if (hx_host_out_open(&out_log, log_path, NULL, msg, sizeof msg) != 0) {
+            fprintf(stderr, "hexa-ctl: --log %s\n", msg);
             return abandon(EXIT_USAGE);
         }
-        ctl_out *o = &out_log;
-        ctl_out_printf(o, "t_s,cycle,phase,control,point,xd_mm,yd_mm,zd_mm,ad_deg,bd_deg,gd_deg,"
-                          "xr_mm,yr_mm,zr_mm,ar_deg,br_deg,gr_deg");
-        for (int i = 1; i <= N; i++) ctl_out_printf(o, ",des%d_deg", i);
-        for (int i = 1; i <= N; i++) ctl_out_printf(o, ",ref%d_deg", i);
-        for (int i = 1; i <= N; i++) ctl_out_printf(o, ",act%d_deg", i);
-        for (int i = 1; i <= N; i++) ctl_out_printf(o, ",tau%d_nm", i);
-        for (int i = 1; i <= N; i++) ctl_out_printf(o, ",tau_act%d_nm", i);
-        ctl_out_printf(o, ",tpdos,period_us,wake_late_us,sync_to_rpdo_us,seq\n");
+        setvbuf(out_log.f, logbuf, _IOFBF, sizeof logbuf);
+        hx_host_out *o = &out_log;
+        hx_host_out_printf(o, "t_s,cycle,phase,control,point,xd_mm,yd_mm,zd_mm,ad_deg,bd_deg,"
+                              "gd_deg,xr_mm,yr_mm,zr_mm,ar_deg,br_deg,gr_deg");
+        for (int i = 1; i <= N; i++) hx_host_out_printf(o, ",des%d_deg", i);
+        for (int i = 1; i <= N; i++) hx_host_out_printf(o, ",ref%d_deg", i);
+        for (int i = 1; i <= N; i++) hx_host_out_printf(o, ",act%d_deg", i);
+        for (int i = 1; i <= N; i++) hx_host_out_printf(o, ",tau%d_nm", i);
+        for (int i = 1; i <= N; i++) hx_host_out_printf(o, ",tau_act%d_nm", i);
+        hx_host_out_printf(o, ",tpdos,period_us,wake_late_us,sync_to_rpdo_us,seq\n");
     }
     if (vlog_path != NULL) {
-        if (ctl_out_open(&out_vlog, "--vision-log", vlog_path, NULL, 0, msg, sizeof msg) != 0) {
-            fprintf(stderr, "hexa-ctl: %s\n", msg);
+        if (hx_host_out_open(&out_vlog, vlog_path, NULL, msg, sizeof msg) != 0) {
+            fprintf(stderr, "hexa-ctl: --vision-log %s\n", msg);
             return abandon(EXIT_USAGE);
         }
-        ctl_out_printf(&out_vlog,
-                       "t_s,cycle,point,iteration,status,reason,xd_mm,yd_mm,zd_mm,ad_deg,bd_deg,"
-                       "gd_deg,raw_x_mm,raw_y_mm,raw_z_mm,raw_a_deg,raw_b_deg,raw_g_deg,x_mm,y_mm,"
-                       "z_mm,a_deg,b_deg,g_deg,xr_mm,yr_mm,zr_mm,ar_deg,br_deg,gr_deg,err_mm,"
-                       "err_deg,j_raw,j_adj,accepted,t_adjust_ms,t_total_ms\n");
+        hx_host_out_printf(&out_vlog,
+                           "t_s,cycle,point,iteration,status,reason,xd_mm,yd_mm,zd_mm,ad_deg,"
+                           "bd_deg,gd_deg,raw_x_mm,raw_y_mm,raw_z_mm,raw_a_deg,raw_b_deg,"
+                           "raw_g_deg,x_mm,y_mm,z_mm,a_deg,b_deg,g_deg,xr_mm,yr_mm,zr_mm,ar_deg,"
+                           "br_deg,gr_deg,err_mm,err_deg,j_raw,j_adj,accepted,t_adjust_ms,"
+                           "t_total_ms\n");
     }
     /* The headers go out now: a file that takes no write is found before the bus. */
-    ctl_out *outs[] = {&out_log, &out_vlog};
+    hx_host_out *outs[] = {&out_log, &out_vlog};
+    static const char *const out_what[] = {"--log", "--vision-log"};
     for (int k = 0; k < 2; k++)
-        if (ctl_out_flush(outs[k]) != 0) {
-            ctl_out_error(outs[k], msg, sizeof msg);
-            fprintf(stderr, "hexa-ctl: %s\n", msg);
+        if (hx_host_out_flush(outs[k]) != 0) {
+            hx_host_out_error(outs[k], msg, sizeof msg);
+            fprintf(stderr, "hexa-ctl: %s %s\n", out_what[k], msg);
             return abandon(EXIT_USAGE);
         }
     if (hybrid) {
@@ -852,7 +876,7 @@ int main(int argc, char **argv)
                 n_exhausted += ok && up.step.exhausted;
                 if (out_vlog.f != NULL) {
                     log_measurement(&out_vlog, &vr, ok, &up, t_rel(sync_ns));
-                    check_log(&out_vlog, &vlog_reported, ph == PH_STOP, &exit_code);
+                    check_log("--vision-log", &out_vlog, &vlog_reported, ph == PH_STOP, &exit_code);
                 }
             } else if (vision != NULL && ctl_vision_busy(vision) && seq.state == CTL_SEQ_WAIT &&
                        now - vision_sent_ns > (uint64_t)cfg.vision_timeout_ms * 1000000u) {
@@ -954,20 +978,20 @@ int main(int argc, char **argv)
             late_rpdo++;
 
         if (out_log.f != NULL) {
-            ctl_out *o = &out_log;
-            ctl_out_printf(o, "%.6f,%llu,%s,%s,%d", t_rel(sync_ns), (unsigned long long)cycle,
-                           PHASE_NAME[ph], ctl_control_str(cfg.control), so.point);
+            hx_host_out *o = &out_log;
+            hx_host_out_printf(o, "%.6f,%llu,%s,%s,%d", t_rel(sync_ns), (unsigned long long)cycle,
+                               PHASE_NAME[ph], ctl_control_str(cfg.control), so.point);
             log_pose(o, &so.desired);
             log_pose(o, &so.reference);
-            for (int i = 0; i < N; i++) ctl_out_printf(o, ",%.5f", theta_des[i] * RAD2DEG);
-            for (int i = 0; i < N; i++) ctl_out_printf(o, ",%.5f", theta_ref[i] * RAD2DEG);
-            for (int i = 0; i < N; i++) ctl_out_printf(o, ",%.5f", theta[i] * RAD2DEG);
-            for (int i = 0; i < N; i++) ctl_out_printf(o, ",%.5f", (double)tau[i]);
+            for (int i = 0; i < N; i++) hx_host_out_printf(o, ",%.5f", theta_des[i] * RAD2DEG);
+            for (int i = 0; i < N; i++) hx_host_out_printf(o, ",%.5f", theta_ref[i] * RAD2DEG);
+            for (int i = 0; i < N; i++) hx_host_out_printf(o, ",%.5f", theta[i] * RAD2DEG);
+            for (int i = 0; i < N; i++) hx_host_out_printf(o, ",%.5f", (double)tau[i]);
             for (int i = 0; i < N; i++)
-                ctl_out_printf(o, ",%.5f", tq_act_pm[i] * 1e-3 * (double)cfg.rated_torque_nm);
-            ctl_out_printf(o, ",%d,%.1f,%.1f,%.1f,%s\n", n_tpdo, period_us, wake_late_us, cyc_us,
-                           ph == PH_RUN ? ctl_seq_state_str(seq.state) : "-");
-            check_log(o, &log_reported, ph == PH_STOP, &exit_code);
+                hx_host_out_printf(o, ",%.5f", tq_act_pm[i] * 1e-3 * (double)cfg.rated_torque_nm);
+            hx_host_out_printf(o, ",%d,%.1f,%.1f,%.1f,%s\n", n_tpdo, period_us, wake_late_us,
+                               cyc_us, ph == PH_RUN ? ctl_seq_state_str(seq.state) : "-");
+            check_log("--log", o, &log_reported, ph == PH_STOP, &exit_code);
         }
         cycle++;
 
@@ -1065,10 +1089,8 @@ int main(int argc, char **argv)
     }
     vision = NULL;
     for (int k = 0; k < 2; k++)
-        if (ctl_out_close(outs[k], true, msg, sizeof msg) != 0) {
-            fprintf(stderr, "hexa-ctl: %s\n", msg);
+        if (finish_log(out_what[k], outs[k]) != 0)
             out_failed = true;
-        }
     hx_can_close(bus);
     bus_open = false;
     if (out_failed && exit_code == EXIT_DONE && fault_count == 0)

@@ -7,6 +7,7 @@
 #include "video.h"
 
 #include "hexavis/drivers/host_file.h"
+#include "hexavis/drivers/host_out.h"
 #include "hexavis/hal/camera.h"
 #include "hexavis/status.h"
 
@@ -209,7 +210,12 @@ static int check_video(const char *path, char *msg, size_t msg_size)
         snprintf(msg, msg_size, "[vision] video %s: the name must end in .avi", path);
         return -1;
     }
-    return ctl_out_probe("[vision] video", path, msg, msg_size);
+    char m[2 * HX_HOST_OUT_PATH_MAX];
+    if (hx_host_out_probe(path, m, sizeof m) != 0) {
+        snprintf(msg, msg_size, "[vision] video %s", m);
+        return -1;
+    }
+    return 0;
 }
 
 int ctl_vision_start(const ctl_config *cfg, ctl_vision **out, char *msg, size_t msg_size)

@@ -130,6 +130,6 @@ check "good vision files: run.csv as it was" same "$D/run.csv" precious
 
 out=$("$CTL" --help 2>&1); rc=$?
 check "--help: exit 0" test $rc -eq 0
-says "--help" "FILE.part-XXXXXX"
+says "--help" ".FILE.part-XXXXXX"
 says "--help" "4 a log or the video could not be written"
 summary ctl-args

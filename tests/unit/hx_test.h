@@ -14,6 +14,7 @@
 #include <setjmp.h>
 #include <stdint.h>
 #include <stdlib.h>
+#include <string.h>
 #include <cmocka.h>
 
 #define HX_TEST_MAIN(group_name, tests)                                        \
@@ -32,6 +33,14 @@
         if (!(hx_a_ - hx_b_ <= hx_t_ && hx_b_ - hx_a_ <= hx_t_))               \
             fail_msg("%s = %.9g, expected %.9g within %.3g", #a, hx_a_, hx_b_, \
                      hx_t_);                                                   \
+    } while (0)
+
+/* The string s has part in it, both printed on failure. */
+#define hx_assert_contains(s, part)                                            \
+    do {                                                                       \
+        const char *hx_s_ = (s), *hx_p_ = (part);                              \
+        if (strstr(hx_s_, hx_p_) == NULL)                                      \
+            fail_msg("'%s' does not contain '%s'", hx_s_, hx_p_);              \
     } while (0)
 
 #endif

@@ -59,3 +59,5 @@ UNIT_TESTS += sim_truth
 # The simulated camera driver (sim/camera_truth.h) on a truth object of its own.
 UNIT_TESTS += sim_camera_truth
 UNIT_TESTS += vision_video
+# Output files written under a temporary and renamed when whole (drivers/host_out.c).
+UNIT_TESTS += host_out

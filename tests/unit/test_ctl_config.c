@@ -1,21 +1,17 @@
 /* hexa-ctl's settings (apps/hexa-ctl-src/config.h) without a bus: the
  * command line's keys take the file's ranges, node lists are six distinct
  * IDs with no empty item and no leading zero, an unusable [geometry] names
- * the key at fault and its line, and the log files (ctl_out) never leave a
- * name half-written or lost.  Expected values are the documented ranges
- * (hexa-ctl --help, apps/hexa-ctl.ini), the lines of the files written
- * here, the errno texts of the C library, and the bytes written. */
+ * the key at fault and its line.  Expected values are the documented ranges
+ * (hexa-ctl --help, apps/hexa-ctl.ini) and the lines of the files written
+ * here.  The log files are hexavis/drivers/host_out.h's (test_host_out.c). */
 #include "hx_test.h"
 
 #include "../../apps/hexa-ctl-src/config.h"
 
 #include <dirent.h>
-#include <errno.h>
-#include <signal.h>
+#include <limits.h>
 #include <stdio.h>
 #include <string.h>
-#include <sys/resource.h>
-#include <sys/stat.h>
 #include <unistd.h>
 
 static char dir[64]; /* the case's scratch folder */
@@ -42,9 +38,6 @@ static int remove_dir(void **state)
         }
         closedir(d);
     }
-    char sub[PATH_MAX];
-    snprintf(sub, sizeof sub, "%s/sub", dir);
-    rmdir(sub);
     return rmdir(dir);
 }
 
@@ -56,28 +49,6 @@ static void write_text(const char *path, const char *text)
     assert_int_equal(fclose(f), 0);
 }
 
-static void read_text(const char *path, char *buf, size_t size)
-{
-    FILE *f = fopen(path, "r");
-    assert_non_null(f);
-    size_t n = fread(buf, 1, size - 1, f);
-    buf[n] = '\0';
-    fclose(f);
-}
-
-/* Files in dir, "." and ".." aside. */
-static int entries(void)
-{
-    DIR *d = opendir(dir);
-    assert_non_null(d);
-    int n = 0;
-    struct dirent *e;
-    while ((e = readdir(d)) != NULL)
-        n += strcmp(e->d_name, ".") != 0 && strcmp(e->d_name, "..") != 0;
-    closedir(d);
-    return n;
-}
-
 /* Load text as an INI file over the defaults; returns ctl_config_load(). */
 static int load(ctl_config *c, const char *text, char *path, char *msg, size_t msg_size)
 {
@@ -85,12 +56,6 @@ static int load(ctl_config *c, const char *text, char *path, char *msg, size_t m
     write_text(path, text);
     ctl_config_default(c);
     return ctl_config_load(c, path, msg, msg_size);
-}
-
-static void assert_contains(const char *s, const char *part)
-{
-    if (strstr(s, part) == NULL)
-        fail_msg("'%s' does not contain '%s'", s, part);
 }
 
 /* ---- the command line takes the file's ranges ---------------------------- */
@@ -103,13 +68,13 @@ static void duration_and_settle_have_one_range(void **state)
     ctl_config_default(&c);
     /* --help: duration 0.001..3600 s, settle 0..3600 s */
     assert_int_not_equal(ctl_config_set(&c, "trajectory", "duration_s", "1e-9", msg, sizeof msg), 0);
-    assert_contains(msg, "outside 0.001..3600");
+    hx_assert_contains(msg, "outside 0.001..3600");
     assert_int_not_equal(ctl_config_set(&c, "trajectory", "duration_s", "1e30", msg, sizeof msg), 0);
     assert_int_not_equal(ctl_config_set(&c, "trajectory", "duration_s", "3600.5", msg, sizeof msg), 0);
     assert_int_not_equal(ctl_config_set(&c, "trajectory", "settle_s", "1e30", msg, sizeof msg), 0);
     assert_int_not_equal(ctl_config_set(&c, "trajectory", "settle_s", "-0.5", msg, sizeof msg), 0);
     assert_int_not_equal(ctl_config_set(&c, "trajectory", "duration_s", "fast", msg, sizeof msg), 0);
-    assert_contains(msg, "not a number");
+    hx_assert_contains(msg, "not a number");
     hx_assert_near(c.duration_s, 2.0, 0.0); /* a refused value changes nothing */
     hx_assert_near(c.settle_s, 1.0, 0.0);
     assert_int_equal(ctl_config_set(&c, "trajectory", "duration_s", "0.001", msg, sizeof msg), 0);
@@ -120,7 +85,7 @@ static void duration_and_settle_have_one_range(void **state)
     hx_assert_near(c.settle_s, 0.0, 0.0);
     /* the same words from the file */
     assert_int_not_equal(load(&c, "[trajectory]\nduration_s = 1e-9\n", path, msg, sizeof msg), 0);
-    assert_contains(msg, "ctl.ini:2: duration_s: 1e-9 is outside 0.001..3600");
+    hx_assert_contains(msg, "ctl.ini:2: duration_s: 1e-9 is outside 0.001..3600");
     /* set on the command line: no line, and the p2p target is the option's */
     assert_int_equal(load(&c, "[trajectory]\n\ntarget = 0,0,210,0,0,0\n", path, msg, sizeof msg), 0);
     assert_int_equal(c.target_line, 3u);
@@ -160,8 +125,8 @@ static void node_list_is_checked_item_by_item(void **state)
             fail_msg("nodes = %s accepted", refused[i].list);
         char where[PATH_MAX + 16];
         snprintf(where, sizeof where, "%s:3: nodes: ", path);
-        assert_contains(msg, where);
-        assert_contains(msg, refused[i].why);
+        hx_assert_contains(msg, where);
+        hx_assert_contains(msg, refused[i].why);
         for (int a = 0; a < CTL_ARMS; a++) /* untouched: the defaults */
             assert_int_equal(c.nodes[a], a + 1);
     }
@@ -200,23 +165,23 @@ static void geometry_error_names_the_key_and_line(void **state)
 
     finish_msg("[geometry]\narm_mm = -5\n", msg, sizeof msg);
     snprintf(want, sizeof want, "%s:2: [geometry] arm_mm = -5 ", path);
-    assert_contains(msg, want);
+    hx_assert_contains(msg, want);
 
     /* the third key is the one; the others are the defaults, written out */
     finish_msg("[geometry]\nrod_mm = 250\nbase_radius_mm = 125\n; arm\narm_mm = -5\n", msg, sizeof msg);
     snprintf(want, sizeof want, "%s:5: [geometry] arm_mm = -5 ", path);
-    assert_contains(msg, want);
+    hx_assert_contains(msg, want);
 
     /* a pair spacing of 300 mm on a base circle of 125 mm (at most 250) */
     finish_msg("[geometry]\nbase_pair_spacing_mm = 300\n", msg, sizeof msg);
     snprintf(want, sizeof want, "%s:2: [geometry] base_pair_spacing_mm = 300 ", path);
-    assert_contains(msg, want);
+    hx_assert_contains(msg, want);
 
     /* 100 + 250 mm of arm and rod cannot hold the plate 1000 mm up */
     finish_msg("[bus]\n[geometry]\nhome_z_mm = 1000\n", msg, sizeof msg);
     snprintf(want, sizeof want, "%s:3: [geometry] home_z_mm = 1000 ", path);
-    assert_contains(msg, want);
-    assert_contains(msg, "home pose");
+    hx_assert_contains(msg, want);
+    hx_assert_contains(msg, "home pose");
 
     /* A base radius of 20 mm is unusable with the default spacing (60 >= 2 x
      * 20) but fine with the 10 set below it: arm_mm is the key at fault. */
@@ -226,14 +191,14 @@ static void geometry_error_names_the_key_and_line(void **state)
     finish_msg("[geometry]\nbase_radius_mm = 20\nbase_pair_spacing_mm = 10\narm_mm = -5\n", msg,
                sizeof msg);
     snprintf(want, sizeof want, "%s:4: [geometry] arm_mm = -5 ", path);
-    assert_contains(msg, want);
+    hx_assert_contains(msg, want);
 
     /* limits the wrong way round: either key alone would do, so both are named */
     finish_msg("[geometry]\ntheta_min_deg = 70\ntheta_max_deg = 60\n", msg, sizeof msg);
     snprintf(want, sizeof want, "%s:2: [geometry] ", path);
-    assert_contains(msg, want);
-    assert_contains(msg, "theta_min_deg = 70 (line 2)");
-    assert_contains(msg, "theta_max_deg = 60 (line 3)");
+    hx_assert_contains(msg, want);
+    hx_assert_contains(msg, "theta_min_deg = 70 (line 2)");
+    hx_assert_contains(msg, "theta_max_deg = 60 (line 3)");
 }
 
 static void cross_checks_name_a_line(void **state)
@@ -244,154 +209,11 @@ static void cross_checks_name_a_line(void **state)
     /* 1500 us is not shorter than the 1000 us cycle of 1000 Hz */
     finish_msg("[loop]\nrate_hz = 1000\n[bus]\npdo_deadline_us = 1500\n", msg, sizeof msg);
     snprintf(want, sizeof want, "%s:4: pdo_deadline_us 1500", path);
-    assert_contains(msg, want);
+    hx_assert_contains(msg, want);
     /* the default timeout 150 ms does not exceed 200 ms */
     finish_msg("[bus]\n\nheartbeat_ms = 200\n", msg, sizeof msg);
     snprintf(want, sizeof want, "%s:3: heartbeat_timeout_ms 150 must exceed heartbeat_ms 200", path);
-    assert_contains(msg, want);
-}
-
-/* ---- output files ---------------------------------------------------------- */
-
-static void log_discarded_leaves_the_old_file(void **state)
-{
-    (void)state;
-    char name[PATH_MAX], msg[PATH_MAX + 200], text[64];
-    snprintf(name, sizeof name, "%s/run.csv", dir);
-    write_text(name, "precious\n");
-    int before = entries();
-    static ctl_out o;
-    assert_int_equal(ctl_out_open(&o, "--log", name, NULL, 0, msg, sizeof msg), 0);
-    ctl_out_printf(&o, "t_s,cycle\n");
-    assert_int_equal(ctl_out_flush(&o), 0);
-    assert_int_equal(entries(), before + 1); /* the temporary, beside it */
-    assert_int_equal(ctl_out_close(&o, false, msg, sizeof msg), 0);
-    read_text(name, text, sizeof text);
-    assert_string_equal(text, "precious\n");
-    assert_int_equal(entries(), before);
-    unlink(name);
-}
-
-static void log_kept_replaces_the_old_file_with_its_mode(void **state)
-{
-    (void)state;
-    char name[PATH_MAX], msg[PATH_MAX + 200], text[64];
-    snprintf(name, sizeof name, "%s/run.csv", dir);
-    write_text(name, "precious\n");
-    assert_int_equal(chmod(name, 0640), 0);
-    int before = entries();
-    static ctl_out o;
-    assert_int_equal(ctl_out_open(&o, "--log", name, NULL, 0, msg, sizeof msg), 0);
-    ctl_out_printf(&o, "a,%d\n", 1);
-    ctl_out_printf(&o, "b,%s\n", "2");
-    read_text(name, text, sizeof text);
-    assert_string_equal(text, "precious\n"); /* not before the close */
-    assert_int_equal(ctl_out_close(&o, true, msg, sizeof msg), 0);
-    read_text(name, text, sizeof text);
-    assert_string_equal(text, "a,1\nb,2\n");
-    struct stat st;
-    assert_int_equal(stat(name, &st), 0);
-    assert_int_equal(st.st_mode & 07777, 0640);
-    assert_int_equal(entries(), before);
-    unlink(name);
-}
-
-static void log_through_a_link_replaces_its_target(void **state)
-{
-    (void)state;
-    char sub[PATH_MAX / 2], target[PATH_MAX], link[PATH_MAX], msg[PATH_MAX + 200], text[64];
-    snprintf(sub, sizeof sub, "%s/sub", dir);
-    assert_int_equal(mkdir(sub, 0755), 0);
-    snprintf(target, sizeof target, "%s/real.csv", sub);
-    snprintf(link, sizeof link, "%s/link.csv", dir);
-    write_text(target, "old\n");
-    assert_int_equal(symlink(target, link), 0);
-    static ctl_out o;
-    assert_int_equal(ctl_out_open(&o, "--log", link, NULL, 0, msg, sizeof msg), 0);
-    ctl_out_printf(&o, "new\n");
-    assert_int_equal(ctl_out_close(&o, true, msg, sizeof msg), 0);
-    struct stat st;
-    assert_int_equal(lstat(link, &st), 0);
-    assert_true(S_ISLNK(st.st_mode));
-    read_text(target, text, sizeof text);
-    assert_string_equal(text, "new\n");
-    unlink(link);
-    unlink(target);
-    rmdir(sub);
-}
-
-static void log_paths_that_cannot_be_written_are_refused(void **state)
-{
-    (void)state;
-    char name[PATH_MAX], msg[PATH_MAX + 200], want[PATH_MAX + 100];
-    static ctl_out o;
-    snprintf(name, sizeof name, "%s/no-such-dir/run.csv", dir);
-    assert_int_not_equal(ctl_out_open(&o, "--log", name, NULL, 0, msg, sizeof msg), 0);
-    snprintf(want, sizeof want, "--log %s: directory %s/no-such-dir: %s", name, dir, strerror(ENOENT));
-    assert_string_equal(msg, want);
-    assert_int_not_equal(ctl_out_probe("[vision] video", name, msg, sizeof msg), 0);
-    assert_contains(msg, strerror(ENOENT));
-    assert_int_not_equal(ctl_out_open(&o, "--log", dir, NULL, 0, msg, sizeof msg), 0);
-    assert_contains(msg, "is a directory");
-    int before = entries();
-    snprintf(name, sizeof name, "%s/x.avi", dir);
-    assert_int_equal(ctl_out_probe("[vision] video", name, msg, sizeof msg), 0);
-    assert_int_equal(entries(), before); /* the probe is gone */
-}
-
-static void write_to_dev_full_is_an_error(void **state)
-{
-    (void)state;
-    char msg[PATH_MAX + 200], want[200];
-    static ctl_out o;
-    if (access("/dev/full", W_OK) != 0)
-        skip();
-    assert_int_equal(ctl_out_open(&o, "--log", "/dev/full", NULL, 0, msg, sizeof msg), 0);
-    assert_string_equal(o.tmp, ""); /* a device is written directly */
-    ctl_out_printf(&o, "t_s,cycle\n");
-    assert_int_not_equal(ctl_out_flush(&o), 0);
-    assert_int_equal(o.err, ENOSPC);
-    ctl_out_error(&o, msg, sizeof msg);
-    snprintf(want, sizeof want, "--log /dev/full: write failed: %s", strerror(ENOSPC));
-    assert_string_equal(msg, want);
-    assert_int_not_equal(ctl_out_close(&o, true, msg, sizeof msg), 0);
-}
-
-/* A full disk, by the file-size limit: 4000 bytes allowed, 10000 written. */
-static void failed_write_keeps_the_old_file_and_the_partial_one(void **state)
-{
-    (void)state;
-    char name[PATH_MAX], msg[PATH_MAX + 200], text[64];
-    snprintf(name, sizeof name, "%s/run.csv", dir);
-    write_text(name, "precious\n");
-    static ctl_out o;
-    static char buf[1024];
-    assert_int_equal(ctl_out_open(&o, "--log", name, buf, sizeof buf, msg, sizeof msg), 0);
-    char tmp[PATH_MAX];
-    snprintf(tmp, sizeof tmp, "%s", o.tmp);
-    struct rlimit old, small;
-    assert_int_equal(getrlimit(RLIMIT_FSIZE, &old), 0);
-    small = old;
-    small.rlim_cur = 4000;
-    void (*was)(int) = signal(SIGXFSZ, SIG_IGN);
-    assert_int_equal(setrlimit(RLIMIT_FSIZE, &small), 0);
-    for (int i = 0; i < 1000; i++)
-        ctl_out_printf(&o, "%08d\n", i); /* 9 bytes a row */
-    int err = o.err;
-    int rc = ctl_out_close(&o, true, msg, sizeof msg);
-    setrlimit(RLIMIT_FSIZE, &old);
-    signal(SIGXFSZ, was);
-    assert_int_equal(err, EFBIG);
-    assert_int_not_equal(rc, 0);
-    assert_contains(msg, strerror(EFBIG));
-    assert_contains(msg, tmp);
-    read_text(name, text, sizeof text);
-    assert_string_equal(text, "precious\n");
-    struct stat st;
-    assert_int_equal(stat(tmp, &st), 0); /* what was written, up to the limit */
-    assert_true(st.st_size > 0 && st.st_size <= 4000);
-    unlink(tmp);
-    unlink(name);
+    hx_assert_contains(msg, want);
 }
 
 /* each case in a scratch folder of its own */
@@ -401,12 +223,6 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test_setup_teardown(node_list_accepts_decimal_and_hex, make_dir, remove_dir),
     cmocka_unit_test_setup_teardown(geometry_error_names_the_key_and_line, make_dir, remove_dir),
     cmocka_unit_test_setup_teardown(cross_checks_name_a_line, make_dir, remove_dir),
-    cmocka_unit_test_setup_teardown(log_discarded_leaves_the_old_file, make_dir, remove_dir),
-    cmocka_unit_test_setup_teardown(log_kept_replaces_the_old_file_with_its_mode, make_dir, remove_dir),
-    cmocka_unit_test_setup_teardown(log_through_a_link_replaces_its_target, make_dir, remove_dir),
-    cmocka_unit_test_setup_teardown(log_paths_that_cannot_be_written_are_refused, make_dir, remove_dir),
-    cmocka_unit_test_setup_teardown(write_to_dev_full_is_an_error, make_dir, remove_dir),
-    cmocka_unit_test_setup_teardown(failed_write_keeps_the_old_file_and_the_partial_one, make_dir, remove_dir),
 };
 
 HX_TEST_MAIN("ctl_config", tests)

@@ -48,7 +48,7 @@ check "hx-workspace --step 0.05: exit 2 ($rc), range given: $err" \
 seed "$TMP/ws1" "${WSF[@]}"
 out=$(limited 4 "$WS" --step 10 --no-plot --out "$TMP/ws1" 2>"$TMP/ws1.err"); rc=$?
 check "hx-workspace, a data file cannot be written (4 KiB limit): exit 1 ($rc), says which, old files kept, no temporaries, no 'wrote': $(cat "$TMP/ws1.err")" \
-    bash -c '[ $1 -eq 1 ] && grep -q "workspace_rays.dat: write error" "$2" && ! grep -q "^wrote" <<<"$3"' _ $rc "$TMP/ws1.err" "$out"
+    bash -c '[ $1 -eq 1 ] && grep -q "workspace_rays.dat: write failed" "$2" && ! grep -q "^wrote" <<<"$3"' _ $rc "$TMP/ws1.err" "$out"
 check "hx-workspace: the old data and script files untouched, nothing else there" kept "$TMP/ws1" "${WSF[@]}"
 seed "$TMP/ws2" "${WSF[@]}"
 limited 64 "$WS" --step 10 --out "$TMP/ws2" >/dev/null 2>"$TMP/ws2.err"; rc=$?

@@ -12,6 +12,7 @@
 #include "truth.h"
 
 #include "hexavis/drivers/host_file.h"
+#include "hexavis/drivers/host_out.h"
 #include "hexavis/status.h"
 
 #include <errno.h>
@@ -19,8 +20,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
-#include <unistd.h>
 
 #define DEG (3.14159265358979323846 / 180.0)
 
@@ -161,114 +160,44 @@ static void write_json(FILE *f, const hx_pose *pose, uint64_t frame,
     fputs("}\n", f);
 }
 
-/* One output file under a temporary name beside its final one. */
-typedef struct staged {
-    const char *path; /* final name; NULL: not wanted */
-    char *tmp;        /* temporary, NULL when none exists */
-} staged;
-
-static mode_t file_mode; /* 0666 less the umask, as fopen() would create */
-
-/* A new empty temporary beside st->path: "DIR/.NAME.XXXXXX" then suffix
- * (the image writer picks the format from the extension). */
-static int stage_create(staged *st, const char *suffix)
+/* Each output goes to a temporary beside its final name (host_out.h); the
+ * image and calibration writers take that name, truth.json the stream. */
+static int stage_open(hx_host_out *st, const char *path, const char *suffix)
 {
-    struct stat sb;
-    if (stat(st->path, &sb) == 0 && S_ISDIR(sb.st_mode)) {
-        fprintf(stderr, "hx-render: %s is a folder, not a file name\n", st->path);
-        return -1;
-    }
-    const char *slash = strrchr(st->path, '/');
-    const size_t dlen = slash != NULL ? (size_t)(slash - st->path) + 1 : 0;
-    const size_t len = strlen(st->path) + strlen(suffix) + 16;
-    st->tmp = malloc(len);
-    if (st->tmp == NULL) {
-        fprintf(stderr, "hx-render: %s: out of memory\n", st->path);
-        return -1;
-    }
-    snprintf(st->tmp, len, "%.*s.%s.XXXXXX%s", (int)dlen, st->path, st->path + dlen, suffix);
-    int fd = mkstemps(st->tmp, (int)strlen(suffix));
-    if (fd < 0) {
-        fprintf(stderr, "hx-render: %s: cannot create a temporary file beside it: %s\n",
-                st->path, strerror(errno));
-        free(st->tmp);
-        st->tmp = NULL;
-        return -1;
-    }
-    int rc = fchmod(fd, file_mode);
-    close(fd);
-    if (rc != 0) {
-        fprintf(stderr, "hx-render: %s: %s\n", st->tmp, strerror(errno));
+    char msg[2 * HX_HOST_OUT_PATH_MAX];
+    if (hx_host_out_open(st, path, suffix, msg, sizeof msg) != 0) {
+        fprintf(stderr, "hx-render: %s\n", msg);
         return -1;
     }
     return 0;
 }
 
-static void stage_discard(staged *st, int n)
+static int stage_png(hx_host_out *st, const char *path, const uint8_t *bgr, int w, int h)
 {
-    for (int i = 0; i < n; i++) {
-        if (st[i].tmp != NULL)
-            unlink(st[i].tmp);
-        free(st[i].tmp);
-        st[i].tmp = NULL;
-    }
-}
-
-/* Renames every temporary into place, stopping at the first failure. */
-static int stage_commit(staged *st, int n)
-{
-    int done = 0;
-    for (int i = 0; i < n; i++) {
-        if (st[i].tmp == NULL)
-            continue;
-        if (rename(st[i].tmp, st[i].path) != 0) {
-            fprintf(stderr, "hx-render: cannot rename %s to %s: %s%s\n", st[i].tmp, st[i].path,
-                    strerror(errno),
-                    done ? " (the files before it in the set were already replaced)" : "");
-            stage_discard(st + i, n - i);
-            return -1;
-        }
-        free(st[i].tmp);
-        st[i].tmp = NULL;
-        done++;
-    }
-    return 0;
-}
-
-static int stage_png(staged *st, const uint8_t *bgr, int w, int h)
-{
-    if (stage_create(st, ".png") != 0)
+    if (stage_open(st, path, ".png") != 0)
         return -1;
-    if (hx_camsim_write_png(st->tmp, bgr, w, h) != HX_OK || hx_host_png_complete(st->tmp) != 0) {
-        fprintf(stderr, "hx-render: %s: cannot write the image (disk full?)\n", st->path);
+    /* a device (direct) cannot be read back */
+    if (hx_camsim_write_png(st->file, bgr, w, h) != HX_OK ||
+        (!st->direct && hx_host_png_complete(st->file) != 0)) {
+        fprintf(stderr, "hx-render: %s: cannot write the image (disk full?)\n", st->name);
         return -1;
     }
     return 0;
 }
 
-static int stage_json(staged *st, const hx_pose *pose, uint64_t frame,
+static int stage_json(hx_host_out *st, const char *path, const hx_pose *pose, uint64_t frame,
                       const hx_render_config *cfg, const hx_render_stereo *rig,
                       const hx_render_truth *t, int board)
 {
-    if (stage_create(st, "") != 0)
+    char msg[2 * HX_HOST_OUT_PATH_MAX];
+    if (stage_open(st, path, NULL) != 0)
         return -1;
-    FILE *f = fopen(st->tmp, "w");
-    if (f == NULL) {
-        fprintf(stderr, "hx-render: %s: %s\n", st->tmp, strerror(errno));
+    write_json(st->f, pose, frame, cfg, rig, t, board);
+    if (hx_host_out_close(st, msg, sizeof msg) != 0) {
+        fprintf(stderr, "hx-render: %s\n", msg);
         return -1;
     }
-    write_json(f, pose, frame, cfg, rig, t, board);
-    errno = 0;
-    int bad = fflush(f) != 0 || ferror(f);
-    int e = errno;
-    if (fclose(f) != 0 && !bad) {
-        bad = 1;
-        e = errno;
-    }
-    if (bad)
-        fprintf(stderr, "hx-render: %s: write error: %s\n", st->path,
-                e ? strerror(e) : "output error");
-    return bad ? -1 : 0;
+    return 0;
 }
 
 /* The simulated set as the product's calibration struct.  Nothing was
@@ -315,17 +244,24 @@ static int same(const double *a, const double *b, size_t n)
 /* The calibration through the one writer of that format, into a temporary,
  * then read back: the writer does not see every write error, so a file
  * that does not load as the same calibration (cut short) is refused. */
-static int stage_calib(staged *st, const hx_vision_calib *v)
+static int stage_calib(hx_host_out *st, const char *path, const hx_vision_calib *v)
 {
     char err[512];
-    if (stage_create(st, "") != 0)
+    if (stage_open(st, path, NULL) != 0)
         return -1;
-    if (hx_vision_calib_save(st->tmp, v, err, sizeof err) != HX_OK) {
-        fprintf(stderr, "hx-render: %s: not written: %s\n", st->path, err);
+    /* the writer renames a temporary of its own over the name it is given,
+     * which would replace a device (/dev/null) with a file */
+    if (st->direct) {
+        fprintf(stderr, "hx-render: %s: not a regular file: the calibration is not written to "
+                        "it\n", st->name);
+        return -1;
+    }
+    if (hx_vision_calib_save(st->file, v, err, sizeof err) != HX_OK) {
+        fprintf(stderr, "hx-render: %s: not written: %s\n", st->name, err);
         return -1;
     }
     static hx_vision_calib back;
-    int ok = hx_vision_calib_load(st->tmp, &back, err, sizeof err) == HX_OK &&
+    int ok = hx_vision_calib_load(st->file, &back, err, sizeof err) == HX_OK &&
              back.image_width == v->image_width && back.image_height == v->image_height &&
              same(&back.square_mm, &v->square_mm, 1) && same(back.K[0], v->K[0], 9) &&
              same(back.K[1], v->K[1], 9) &&
@@ -338,13 +274,13 @@ static int stage_calib(staged *st, const hx_vision_calib *v)
              same(back.Q, v->Q, 16);
     if (ok) {
         /* the last lines hold no matrix: the file must still end with its newline */
-        FILE *f = fopen(st->tmp, "rb");
+        FILE *f = fopen(st->file, "rb");
         ok = f != NULL && fseek(f, -1, SEEK_END) == 0 && fgetc(f) == '\n';
         if (f != NULL)
             fclose(f);
     }
     if (!ok) {
-        fprintf(stderr, "hx-render: %s: cannot write the calibration (disk full?)\n", st->path);
+        fprintf(stderr, "hx-render: %s: cannot write the calibration (disk full?)\n", st->name);
         return -1;
     }
     return 0;
@@ -521,37 +457,33 @@ int main(int argc, char **argv)
         return 2;
     }
 
-    file_mode = umask(0);
-    umask(file_mode);
-    file_mode = 0666 & ~file_mode;
     enum { S_LEFT, S_RIGHT, S_TRUTH, S_CTRUE, S_CALIB, S_COUNT };
-    char paths[3][4096];
+    char paths[3][HX_HOST_OUT_PATH_MAX];
     static const char *const names[3] = {"left.png", "right.png", "truth.json"};
-    staged st[S_COUNT];
-    memset(st, 0, sizeof st);
-    for (int k = 0; k < 3; k++) {
+    for (int k = 0; k < 3; k++)
         if ((size_t)snprintf(paths[k], sizeof paths[k], "%s/%s", out_dir, names[k]) >=
             sizeof paths[k]) {
             fprintf(stderr, "hx-render: --out '%s': path too long\n", out_dir);
             return 2;
         }
-        st[k].path = paths[k];
-    }
-    st[S_CTRUE].path = calib_true;
-    st[S_CALIB].path = calib_path;
+    const char *calibs[2] = {calib_true, calib_path};
+    static hx_host_out st[S_COUNT]; /* a calibration not asked for stays unopened */
     int bad = 0;
     for (int s = 0; s < 2 && !bad; s++)
-        bad = stage_png(&st[s], img[s], rig.cam[s].width_px, rig.cam[s].height_px) != 0;
-    bad = bad || stage_json(&st[S_TRUTH], &pose, frame, &cfg, &rig, &truth, board) != 0;
+        bad = stage_png(&st[s], paths[s], img[s], rig.cam[s].width_px, rig.cam[s].height_px) != 0;
+    bad = bad ||
+          stage_json(&st[S_TRUTH], paths[S_TRUTH], &pose, frame, &cfg, &rig, &truth, board) != 0;
     for (int k = 0; k < 2 && !bad; k++)
-        if (st[S_CTRUE + k].path != NULL)
-            bad = stage_calib(&st[S_CTRUE + k], &vc[k]) != 0;
+        if (calibs[k] != NULL)
+            bad = stage_calib(&st[S_CTRUE + k], calibs[k], &vc[k]) != 0;
+    char msg[3 * HX_HOST_OUT_PATH_MAX];
     if (bad) {
         fputs("hx-render: nothing written (existing files are left as they were)\n", stderr);
-        stage_discard(st, S_COUNT);
-    } else if (stage_commit(st, S_COUNT) != 0) {
+    } else if (hx_host_out_commit_set(st, S_COUNT, msg, sizeof msg) != 0) {
+        fprintf(stderr, "hx-render: %s\n", msg);
         bad = 1;
     }
+    hx_host_out_discard_set(st, S_COUNT);
     hx_render_destroy(r);
     free(img[0]);
     free(img[1]);

@@ -1,0 +1,302 @@
+#include "hexavis/drivers/host_out.h"
+
+#include <errno.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+/* "NAME: reason" into msg; returns rc. */
+#if defined(__GNUC__)
+__attribute__((format(printf, 4, 5)))
+#endif
+static int fail(int rc, char *msg, size_t msg_size, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, msg_size, fmt, ap);
+    va_end(ap);
+    return rc;
+}
+
+/* More of the message after what msg holds. */
+#if defined(__GNUC__)
+__attribute__((format(printf, 3, 4)))
+#endif
+static void append(char *msg, size_t msg_size, const char *fmt, ...)
+{
+    size_t len = msg != NULL ? strlen(msg) : 0;
+    if (len + 1 >= msg_size)
+        return;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg + len, msg_size - len, fmt, ap);
+    va_end(ap);
+}
+
+/* errno of a failed stdio call that may not set it */
+static int stdio_errno(void) { return errno != 0 ? errno : EIO; }
+
+/* name made absolute into out: its directory resolved, name itself not (a
+ * link stays a link, and its extension stays). */
+static int absolute(const char *name, char *out, size_t out_size, char *msg, size_t msg_size)
+{
+    const char *slash = strrchr(name, '/');
+    const char *base = slash != NULL ? slash + 1 : name;
+    if (base[0] == '\0' || strcmp(base, ".") == 0 || strcmp(base, "..") == 0)
+        return fail(-EISDIR, msg, msg_size, "%s: names a directory, not a file", name);
+    char dir[HX_HOST_OUT_PATH_MAX];
+    size_t n = slash == NULL || slash == name ? 1 : (size_t)(slash - name);
+    if (n >= sizeof dir)
+        return fail(-ENAMETOOLONG, msg, msg_size, "%s: the name is too long", name);
+    memcpy(dir, slash == NULL ? "." : name, n);
+    dir[n] = '\0';
+    char *rdir = realpath(dir, NULL);
+    if (rdir == NULL) {
+        int e = errno;
+        return fail(-e, msg, msg_size, "%s: directory %s: %s", name, dir, strerror(e));
+    }
+    size_t rl = strlen(rdir);
+    int len = snprintf(out, out_size, "%s%s%s", rdir, rdir[rl - 1] == '/' ? "" : "/", base);
+    free(rdir);
+    if (len < 0 || (size_t)len >= out_size)
+        return fail(-ENAMETOOLONG, msg, msg_size, "%s: the name is too long", name);
+    return 0;
+}
+
+int hx_host_out_resolve(const char *name, char *path, size_t path_size, bool *direct, char *msg,
+                        size_t msg_size)
+{
+    struct stat st;
+    *direct = false;
+    if (name[0] == '\0')
+        return fail(-EINVAL, msg, msg_size, "'': an empty file name");
+    if (lstat(name, &st) == 0 && S_ISLNK(st.st_mode)) {
+        /* the file the link names is replaced, not the link */
+        char *real = realpath(name, NULL);
+        if (real == NULL) {
+            int e = errno;
+            return fail(-e, msg, msg_size, "%s: a link that cannot be followed: %s", name,
+                        strerror(e));
+        }
+        size_t len = strlen(real);
+        if (len < path_size)
+            memcpy(path, real, len + 1);
+        free(real);
+        if (len >= path_size)
+            return fail(-ENAMETOOLONG, msg, msg_size, "%s: the name is too long", name);
+    } else {
+        int rc = absolute(name, path, path_size, msg, msg_size);
+        if (rc != 0)
+            return rc;
+    }
+    if (stat(path, &st) != 0) {
+        int e = errno;
+        return e == ENOENT ? 0 : fail(-e, msg, msg_size, "%s: %s", name, strerror(e));
+    }
+    if (S_ISDIR(st.st_mode))
+        return fail(-EISDIR, msg, msg_size, "%s: is a directory", name);
+    /* replaced by a rename, a file not writable would be overwritten anyway */
+    if (access(path, W_OK) != 0) {
+        int e = errno;
+        return fail(-e, msg, msg_size, "%s: cannot be overwritten: %s", name, strerror(e));
+    }
+    *direct = !S_ISREG(st.st_mode);
+    return 0;
+}
+
+/* DIR/.BASE.part-XXXXXX then suffix beside path (absolute, as resolved),
+ * created (mode 0600); its descriptor, or a negative errno with msg. */
+static int make_temp(const char *name, const char *path, const char *suffix, char *file,
+                     size_t file_size, char *msg, size_t msg_size)
+{
+    const char *slash = strrchr(path, '/');
+    int dlen = (int)(slash - path);
+    if ((size_t)snprintf(file, file_size, "%.*s/.%s.part-XXXXXX%s", dlen, path, slash + 1,
+                         suffix) >= file_size) {
+        file[0] = '\0';
+        return fail(-ENAMETOOLONG, msg, msg_size, "%s: the name is too long", name);
+    }
+    int fd = mkstemps(file, (int)strlen(suffix));
+    if (fd < 0) {
+        int e = errno;
+        file[0] = '\0';
+        return fail(-e, msg, msg_size, "%s: cannot create a file in %.*s: %s", name,
+                    dlen > 0 ? dlen : 1, path, strerror(e));
+    }
+    return fd;
+}
+
+int hx_host_out_open(hx_host_out *o, const char *name, const char *suffix, char *msg,
+                     size_t msg_size)
+{
+    memset(o, 0, sizeof *o);
+    if (strlen(name) >= sizeof o->name)
+        return fail(-ENAMETOOLONG, msg, msg_size, "%.80s...: the name is too long", name);
+    int rc = hx_host_out_resolve(name, o->path, sizeof o->path, &o->direct, msg, msg_size);
+    if (rc == 0 && o->direct) {
+        /* by the name given: a writer that picks the format from the
+         * extension sees that of the name, not the device's */
+        rc = absolute(name, o->file, sizeof o->file, msg, msg_size);
+        if (rc == 0 && (o->f = fopen(o->file, "w")) == NULL) {
+            int e = errno;
+            rc = fail(-e, msg, msg_size, "%s: cannot open: %s", name, strerror(e));
+        }
+    } else if (rc == 0) {
+        int fd = make_temp(name, o->path, suffix != NULL ? suffix : "", o->file, sizeof o->file,
+                           msg, msg_size);
+        if (fd < 0) {
+            rc = fd;
+        } else {
+            /* the mode fopen() would leave: the replaced file's, or a new one's */
+            struct stat st;
+            mode_t mode;
+            if (stat(o->path, &st) == 0) {
+                mode = st.st_mode & 0777;
+            } else {
+                mode_t mask = umask(0);
+                umask(mask);
+                mode = 0666 & ~mask;
+            }
+            if (fchmod(fd, mode) != 0 || (o->f = fdopen(fd, "w")) == NULL) {
+                int e = errno;
+                rc = fail(-e, msg, msg_size, "%s: cannot open %s: %s", name, o->file,
+                          strerror(e));
+                close(fd);
+                unlink(o->file);
+            }
+        }
+    }
+    if (rc != 0) {
+        memset(o, 0, sizeof *o);
+        return rc;
+    }
+    memcpy(o->name, name, strlen(name) + 1);
+    return 0;
+}
+
+int hx_host_out_printf(hx_host_out *o, const char *fmt, ...)
+{
+    if (o->f == NULL && o->err == 0)
+        return -EBADF;
+    if (o->err != 0)
+        return -o->err;
+    va_list ap;
+    va_start(ap, fmt);
+    errno = 0;
+    int n = vfprintf(o->f, fmt, ap);
+    va_end(ap);
+    if (n < 0)
+        o->err = stdio_errno();
+    return -o->err;
+}
+
+int hx_host_out_flush(hx_host_out *o)
+{
+    if (o->f != NULL && o->err == 0) {
+        errno = 0;
+        /* ferror: a write straight to o->f failed earlier */
+        if (fflush(o->f) != 0 || ferror(o->f))
+            o->err = stdio_errno();
+    }
+    return -o->err;
+}
+
+void hx_host_out_error(const hx_host_out *o, char *msg, size_t msg_size)
+{
+    fail(0, msg, msg_size, "%s: write failed: %s", o->name, strerror(o->err));
+}
+
+int hx_host_out_close(hx_host_out *o, char *msg, size_t msg_size)
+{
+    if (o->f != NULL) {
+        hx_host_out_flush(o);
+        errno = 0;
+        /* a device or a FIFO has nothing to sync (EINVAL) */
+        if (o->err == 0 && !o->direct && fsync(fileno(o->f)) != 0)
+            o->err = stdio_errno();
+        errno = 0;
+        if (fclose(o->f) != 0 && o->err == 0)
+            o->err = stdio_errno();
+        o->f = NULL;
+    }
+    if (o->err != 0) {
+        hx_host_out_error(o, msg, msg_size);
+        return -o->err;
+    }
+    return 0;
+}
+
+int hx_host_out_commit(hx_host_out *o, char *msg, size_t msg_size)
+{
+    int rc = hx_host_out_close(o, msg, msg_size);
+    if (rc != 0 || o->file[0] == '\0')
+        return rc;
+    if (!o->direct && rename(o->file, o->path) != 0) {
+        int e = errno;
+        return fail(-e, msg, msg_size, "%s: cannot rename %s to it: %s", o->name, o->file,
+                    strerror(e));
+    }
+    o->file[0] = '\0';
+    return 0;
+}
+
+void hx_host_out_discard(hx_host_out *o)
+{
+    if (o->f != NULL)
+        fclose(o->f);
+    o->f = NULL;
+    if (o->file[0] != '\0' && !o->direct)
+        unlink(o->file);
+    o->file[0] = '\0';
+}
+
+int hx_host_out_commit_set(hx_host_out *set, int n, char *msg, size_t msg_size)
+{
+    int pending = 0;
+    for (int i = 0; i < n; i++) {
+        int rc = hx_host_out_close(&set[i], msg, msg_size);
+        if (rc != 0) {
+            append(msg, msg_size, "; no file of the set was replaced");
+            return rc;
+        }
+        pending += set[i].file[0] != '\0';
+    }
+    int done = 0;
+    for (int i = 0; i < n; i++) {
+        if (set[i].file[0] == '\0')
+            continue;
+        int rc = hx_host_out_commit(&set[i], msg, msg_size);
+        if (rc != 0) {
+            if (done > 0)
+                append(msg, msg_size, "; the %d file%s before it in the set of %d %s already "
+                       "replaced", done, done == 1 ? "" : "s", pending, done == 1 ? "was" : "were");
+            return rc;
+        }
+        done++;
+    }
+    return 0;
+}
+
+void hx_host_out_discard_set(hx_host_out *set, int n)
+{
+    for (int i = 0; i < n; i++)
+        hx_host_out_discard(&set[i]);
+}
+
+int hx_host_out_probe(const char *name, char *msg, size_t msg_size)
+{
+    char path[HX_HOST_OUT_PATH_MAX], file[HX_HOST_OUT_PATH_MAX];
+    bool direct;
+    int rc = hx_host_out_resolve(name, path, sizeof path, &direct, msg, msg_size);
+    if (rc != 0)
+        return rc;
+    int fd = make_temp(name, path, "", file, sizeof file, msg, msg_size);
+    if (fd < 0)
+        return fd;
+    close(fd);
+    unlink(file);
+    return 0;
+}
