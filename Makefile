@@ -171,8 +171,8 @@ $(B)/tests/unit/test_sim_%: $(B)/tests/unit/test_sim_%.o $(SUPPORT_OBJS) $(SIM_A
 $(B)/tests/unit/test_vision_%: $(B)/tests/unit/test_vision_%.o $(SUPPORT_OBJS) $(VISION_A) $(SIM_A) $(DRV_A) $(LIB_A)
 	$(CC) $(OPT) $(filter %.o,$^) $(VISION_A) $(SIM_A) $(DRV_A) $(LIB_A) -lcmocka $(SIM_LDLIBS) $(LDLIBS) -o $@
 
-$(B)/tests/bench/bench_vision: $(B)/tests/bench/bench_vision.o $(SUPPORT_OBJS) $(VISION_A) $(SIM_A) $(LIB_A)
-	$(CC) $(OPT) $(filter %.o,$^) $(VISION_A) $(SIM_A) $(LIB_A) $(SIM_LDLIBS) $(LDLIBS) -o $@
+$(B)/tests/bench/bench_vision: $(B)/tests/bench/bench_vision.o $(SUPPORT_OBJS) $(VISION_A) $(SIM_A) $(DRV_A) $(LIB_A)
+	$(CC) $(OPT) $(filter %.o,$^) $(VISION_A) $(SIM_A) $(DRV_A) $(LIB_A) $(SIM_LDLIBS) $(LDLIBS) -o $@
 
 $(foreach t,$(UNIT_TESTS),$(eval $(B)/tests/unit/test_$(t): $(patsubst %.c,$(B)/%.o,$(test_$(t)_SRCS))))
 

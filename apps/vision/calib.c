@@ -6,6 +6,7 @@
 #include "calib.h"
 #include "calib_cv.h"
 
+#include "hexavis/drivers/host_out.h"
 #include "hexavis/linalg.h"
 #include "hexavis/status.h"
 
@@ -14,7 +15,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <unistd.h>
 
 static void say(char *err, size_t err_size, const char *fmt, ...)
 {
@@ -291,29 +291,29 @@ int hx_vision_calib_save(const char *path, const hx_vision_calib *calib, char *e
         say(err, err_size, "save: bad arguments");
         return HX_EINVAL;
     }
-    /* Same directory, so rename() replaces the file atomically; FileStorage
-     * picks the format from the extension, hence the .yaml at the end. */
-    size_t len = strlen(path) + 64;
-    char *tmp = malloc(len);
-    if (tmp == NULL) {
-        say(err, err_size, "%s: out of memory", path);
-        return HX_ENOSPC;
-    }
-    snprintf(tmp, len, "%s.tmp-%ld.yaml", path, (long)getpid());
-    int rc = hx_calib_cv_write(tmp, calib, err, err_size);
-    if (rc != HX_OK && err != NULL && err_size > 0) {
-        /* the writer's message names the temporary file and the reason */
-        char why[512];
-        snprintf(why, sizeof why, "%s", err);
+    char *text;
+    size_t len;
+    char why[512];
+    int rc = hx_calib_cv_yaml(calib, &text, &len, why, sizeof why);
+    if (rc != HX_OK) {
         say(err, err_size, "%s: not written: %s", path, why);
+        return rc;
     }
-    if (rc == HX_OK && rename(tmp, path) != 0) {
-        say(err, err_size, "%s: cannot rename %s into place", path, tmp);
-        rc = HX_CALIB_EIO;
+    /* Written beside path and renamed over it when whole (a device such as
+     * /dev/null is written in place). */
+    hx_host_out o;
+    char msg[2 * HX_HOST_OUT_PATH_MAX];
+    rc = HX_CALIB_EIO;
+    if (hx_host_out_open(&o, path, NULL, msg, sizeof msg) == 0) {
+        hx_host_out_printf(&o, "%s", text);
+        if (hx_host_out_commit(&o, msg, sizeof msg) == 0)
+            rc = HX_OK;
+        else
+            hx_host_out_discard(&o);
     }
+    free(text);
     if (rc != HX_OK)
-        remove(tmp);
-    free(tmp);
+        say(err, err_size, "%s: not written: %s", path, msg);
     return rc;
 }
 

@@ -216,13 +216,13 @@ extern "C" int hx_calib_cv_undistort(const double K[9], const double *D, int n_d
     return HX_OK;
 }
 
-extern "C" int hx_calib_cv_write(const char *path, const hx_vision_calib *c, char *err,
-                                 size_t err_size)
+extern "C" int hx_calib_cv_yaml(const hx_vision_calib *c, char **text, size_t *len, char *err,
+                                size_t err_size)
 {
-    /* FileStorage does not report a failed write (a full disk leaves an
-     * empty file behind an OK), so the YAML is made in memory and written
-     * here, every step checked. */
-    std::string text;
+    /* Made in memory: FileStorage does not report a failed write (a full
+     * disk leaves an empty file behind an OK), so the caller writes the
+     * text, every step checked. */
+    std::string yaml;
     try {
         cv::FileStorage fs(".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY |
                                         cv::FileStorage::FORMAT_YAML);
@@ -238,26 +238,19 @@ extern "C" int hx_calib_cv_write(const char *path, const hx_vision_calib *c, cha
         fs << "P1" << mat_of(c->P[0], 3, 4) << "P2" << mat_of(c->P[1], 3, 4);
         fs << "Q" << mat_of(c->Q, 4, 4);
         fs << "rms_px" << c->rms_px << "epipolar_px" << c->epipolar_px;
-        text = fs.releaseAndGetString();
+        yaml = fs.releaseAndGetString();
     } catch (const cv::Exception &e) {
-        say(err, err_size, "%s: cannot write: %s", path, e.what());
+        say(err, err_size, "cannot make the YAML: %s", e.what());
         return HX_CALIB_EIO;
     }
-    std::FILE *f = std::fopen(path, "w");
-    if (f == nullptr) {
-        say(err, err_size, "%s: cannot write: %s", path, std::strerror(errno));
-        return HX_CALIB_EIO;
+    char *buf = static_cast<char *>(std::malloc(yaml.size() + 1));
+    if (buf == nullptr) {
+        say(err, err_size, "out of memory");
+        return HX_ENOSPC;
     }
-    bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size() && std::fflush(f) == 0;
-    int saved = errno;
-    if (std::fclose(f) != 0 && ok) {
-        ok = false;
-        saved = errno;
-    }
-    if (!ok) {
-        say(err, err_size, "%s: cannot write: %s", path, std::strerror(saved));
-        return HX_CALIB_EIO;
-    }
+    std::memcpy(buf, yaml.c_str(), yaml.size() + 1);
+    *text = buf;
+    *len = yaml.size();
     return HX_OK;
 }
 
