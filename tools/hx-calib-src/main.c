@@ -5,6 +5,7 @@
  */
 #include "calib.h"
 
+#include "hexavis/drivers/host_out.h"
 #include "hexavis/linalg.h"
 #include "hexavis/pose.h"
 #include "hexavis/status.h"
@@ -16,7 +17,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <unistd.h>
 
 #define RAD_TO_DEG 57.29577951308232
 
@@ -450,32 +450,25 @@ static int starts_with_number(const char *line)
 
 static int write_robot_yaml(const char *path, const hx_xform *T, float rms_mm, size_t n)
 {
-    size_t len = strlen(path) + 64;
-    char *tmp = malloc(len);
-    if (tmp == NULL)
+    hx_host_out o;
+    char msg[2 * HX_HOST_OUT_PATH_MAX];
+    if (hx_host_out_open(&o, path, NULL, msg, sizeof msg) != 0) {
+        fprintf(stderr, "hx-calib: --out %s\n", msg);
         return -1;
-    snprintf(tmp, len, "%s.tmp-%ld", path, (long)getpid());
-    FILE *f = fopen(tmp, "w");
-    int ok = f != NULL;
-    if (ok) {
-        fprintf(f, "%%YAML:1.0\n---\n# camera->robot: p_robot = R p_cam + t_mm (hx-calib robot)\n");
-        fprintf(f, "R: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ ");
-        for (int i = 0; i < 9; i++)
-            fprintf(f, "%.9g%s", (double)T->R.m[i / 3][i % 3], i < 8 ? ", " : " ]\n");
-        fprintf(f, "t_mm: !!opencv-matrix\n   rows: 3\n   cols: 1\n   dt: d\n   data: [ %.9g, %.9g, %.9g ]\n",
-                (double)T->t.x, (double)T->t.y, (double)T->t.z);
-        fprintf(f, "rms_mm: %.9g\npoints: %zu\n", (double)rms_mm, n);
-        ok = !ferror(f);
-        ok = fclose(f) == 0 && ok;
     }
-    if (ok && rename(tmp, path) != 0)
-        ok = 0;
-    if (!ok) {
-        fprintf(stderr, "hx-calib: %s: cannot write: %s\n", path, strerror(errno));
-        remove(tmp);
+    hx_host_out_printf(&o, "%%YAML:1.0\n---\n# camera->robot: p_robot = R p_cam + t_mm (hx-calib robot)\n");
+    hx_host_out_printf(&o, "R: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ ");
+    for (int i = 0; i < 9; i++)
+        hx_host_out_printf(&o, "%.9g%s", (double)T->R.m[i / 3][i % 3], i < 8 ? ", " : " ]\n");
+    hx_host_out_printf(&o, "t_mm: !!opencv-matrix\n   rows: 3\n   cols: 1\n   dt: d\n   data: [ %.9g, %.9g, %.9g ]\n",
+                       (double)T->t.x, (double)T->t.y, (double)T->t.z);
+    hx_host_out_printf(&o, "rms_mm: %.9g\npoints: %zu\n", (double)rms_mm, n);
+    if (hx_host_out_commit(&o, msg, sizeof msg) != 0) {
+        fprintf(stderr, "hx-calib: --out %s\n", msg);
+        hx_host_out_discard(&o);
+        return -1;
     }
-    free(tmp);
-    return ok ? 0 : -1;
+    return 0;
 }
 
 static int cmd_robot(int argc, char **argv)
