@@ -190,7 +190,9 @@ static int32_t abs_diff(int32_t a, int32_t b)
 
 static int16_t clamp_torque(const hx_402_drive *d, bool *limited)
 {
-    int32_t lim = d->max_torque > INT16_MAX ? INT16_MAX : (int32_t)d->max_torque;
+    /* 0x6072 is UNSIGNED16: a limit above 32767 leaves every int16 target
+     * as it is (-32768 included), so it is not capped to int16 first. */
+    int32_t lim = (int32_t)d->max_torque;
     int32_t t = d->target_torque;
     *limited = t > lim || t < -lim;
     return (int16_t)(t > lim ? lim : (t < -lim ? -lim : t));

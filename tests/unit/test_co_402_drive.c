@@ -176,6 +176,14 @@ static void test_gating_and_limits(void **state)
     step(&d, 0xF);
     assert_int_equal(hx_402_drive_torque_cmd(&d), -3000);
     assert_int_equal(d.statusword & 0x0800, 0x0800);
+    /* 0x6072 is UNSIGNED16: with 40000 no int16 target is limited, the
+     * most negative one included */
+    d.max_torque = 40000;
+    d.target_torque = INT16_MIN;
+    step(&d, 0xF);
+    assert_int_equal(hx_402_drive_torque_cmd(&d), -32768);
+    assert_int_equal(d.statusword & 0x0800, 0);
+    d.max_torque = 3000;
     /* CSP: position clamped to 0x607D, torque gate closed */
     d.mode = 8;
     d.target_position = 40000;
