@@ -157,7 +157,9 @@ void hx_pid_reset(hx_pid *pid);
  * @param feedforward output units
  * @retval HX_OK         state set
  * @retval HX_EINVAL     pid is NULL
- * @retval HX_ENONFINITE an argument is NaN or infinite; state unchanged
+ * @retval HX_ENONFINITE an argument is NaN or infinite, or finite ones so
+ *                       large that the integral they need overflows a
+ *                       float; state unchanged
  */
 int hx_pid_bumpless(hx_pid *pid, float output, float setpoint,
                     float measurement, float feedforward);
