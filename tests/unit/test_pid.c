@@ -572,6 +572,8 @@ static void bumpless_transfer_limits(void **state)
     assert_int_equal(hx_pid_bumpless(&pid, 1.0f, INFINITY, 0.4f, 0.3f), HX_ENONFINITE);
     assert_int_equal(hx_pid_bumpless(&pid, 1.0f, 0.5f, -INFINITY, 0.3f), HX_ENONFINITE);
     assert_int_equal(hx_pid_bumpless(&pid, 1.0f, 0.5f, 0.4f, NAN), HX_ENONFINITE);
+    /* finite, but e = 3e38 - (-3e38) is past FLT_MAX */
+    assert_int_equal(hx_pid_bumpless(&pid, 1.0f, 3e38f, -3e38f, 0.3f), HX_ENONFINITE);
     assert_memory_equal(&pid, &before, sizeof pid);
     assert_int_equal(hx_pid_bumpless(NULL, 1.0f, 0.5f, 0.4f, 0.3f), HX_EINVAL);
 }
