@@ -307,7 +307,10 @@ int hx_kin_forward(const hx_kin_geometry *g, const hx_kin_config *cfg,
  * @retval HX_EINVAL       g, pose or both outputs are NULL, or g is invalid
  * @retval HX_ENONFINITE   the pose or g holds a NaN or infinite value
  * @retval HX_EUNREACHABLE the pose fails hx_kin_inverse()
- * @retval HX_EDEGENERATE  the pose is singular to float precision
+ * @retval HX_EDEGENERATE  a wanted matrix does not exist there, to float
+ *                         precision: J⁻¹ at a serial singularity (an arm in
+ *                         line with its rod, r̂_i · n_i = 0), J at a parallel
+ *                         one (the rod line matrix singular)
  */
 int hx_kin_jacobian(const hx_kin_geometry *g, const hx_pose *pose,
                     float jac_inv[HX_KIN_ARMS][HX_KIN_ARMS],
@@ -327,8 +330,8 @@ int hx_kin_jacobian(const hx_kin_geometry *g, const hx_pose *pose,
  * @retval HX_EINVAL       g or pose is NULL, or g is invalid
  * @retval HX_ENONFINITE   the pose or g holds a NaN or infinite value
  * @retval HX_EUNREACHABLE the pose fails hx_kin_inverse()
- * @retval HX_EDEGENERATE  jac_inv or jac is wanted and the pose is singular
- *                         to float precision
+ * @retval HX_EDEGENERATE  as hx_kin_jacobian(): jac_inv wanted at a serial
+ *                         singularity, or jac at a parallel one
  */
 int hx_kin_inverse_jacobian(const hx_kin_geometry *g, const hx_pose *pose,
                             float theta_rad[HX_KIN_ARMS], float *inv_cond,
