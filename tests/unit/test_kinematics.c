@@ -613,6 +613,16 @@ static void vertical_rods_are_singular(void **state)
     assert_int_equal(hx_kin_inverse_jacobian(&g, &g.home, th, &ic, NULL, j), HX_EDEGENERATE);
     assert_int_equal(hx_kin_inverse_jacobian(&g, &g.home, th, &ic, NULL, NULL), HX_OK);
     hx_assert_near(ic, 0.0, 0.0);
+    /* J⁻¹ exists at a parallel singularity (only J does not): its rows are
+     * the rod lines over r̂·n, so with every rod along z the x, y and γ
+     * columns are 0 (ρ × ẑ has no z component). */
+    assert_int_equal(hx_kin_jacobian(&g, &g.home, ji, NULL), HX_OK);
+    for (int i = 0; i < NA; i++) {
+        hx_assert_near(ji[i][0], 0.0, 1e-6);
+        hx_assert_near(ji[i][1], 0.0, 1e-6);
+        hx_assert_near(ji[i][5], 0.0, 1e-4);
+        assert_true(fabsf(ji[i][2]) > 0.0f);
+    }
     /* No torques hold a sideways force with every rod vertical. */
     const float w[6] = {10.0f, 0, 0, 0, 0, 0};
     float tau[NA];
