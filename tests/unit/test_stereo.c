@@ -41,6 +41,23 @@ static void paper_example_one_pixel_off(void **state)
     hx_assert_near(p.z, 595.74468, 1e-3);
 }
 
+/* Eq. (4) with every parameter its own value, so that a swapped one shows:
+ * D_c 100 mm, f_x 800, f_y 600 px, c_x 300, c_y 200, right c_x 310 px.
+ * Disparity (u_l - c_x) - (u_r - c_x') = (380 - 300) - (150 - 310) = 240 px,
+ * Z = 100 * 800 / 240 = 333.333, X = Z * 80 / 800 = 33.333,
+ * Y = Z * (245 - 200) / 600 = 25. */
+static void every_rig_parameter_counts(void **state)
+{
+    (void)state;
+    hx_stereo_rig rig = {100.0f, 800.0f, 600.0f, 300.0f, 200.0f, 310.0f};
+    hx_stereo_obs obs = {380.0f, 245.0f, 150.0f};
+    hx_vec3 p;
+    assert_int_equal(hx_stereo_triangulate(&rig, &obs, &p), HX_OK);
+    hx_assert_near(p.z, 1000.0 / 3.0, 1e-3);
+    hx_assert_near(p.x, 100.0 / 3.0, 1e-4);
+    hx_assert_near(p.y, 25.0, 1e-4);
+}
+
 static void correction_shifts_observation(void **state)
 {
     (void)state;
@@ -208,6 +225,7 @@ static void project_near_the_camera_plane(void **state)
 static const struct CMUnitTest tests[] = {
     cmocka_unit_test(paper_example_depth),
     cmocka_unit_test(paper_example_one_pixel_off),
+    cmocka_unit_test(every_rig_parameter_counts),
     cmocka_unit_test(correction_shifts_observation),
     cmocka_unit_test(non_positive_disparity_is_an_error),
     cmocka_unit_test(non_finite_is_rejected),
