@@ -454,6 +454,8 @@ static void test_set_mode_needs_new_confirmation(void **state)
     assert_int_equal(r.out.mode_request, HX_402_MODE_CST);
     hx_402_mode_display(&r.d, 10);
     step(&r, SW_SO, 0x0F);
+    /* transition 4 asked, the drive still Switched on: too late to change */
+    assert_int_equal(hx_402_set_mode(&r.d, HX_402_MODE_CSP), HX_ESTATE);
     step(&r, SW_OE, 0x0F);
     assert_int_equal(hx_402_set_mode(&r.d, HX_402_MODE_CST), HX_ESTATE);
     assert_int_equal(hx_402_set_mode(&r.d, (hx_402_mode)3), HX_EINVAL);
