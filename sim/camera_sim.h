@@ -10,7 +10,7 @@
  * goes from the left to the right camera frame as x_r = R x_l + T (T in mm),
  * and R1 R2 P1 P2 Q come from cv::stereoRectify with CALIB_ZERO_DISPARITY
  * and alpha 0 at the image size: the fields of apps/vision/calib.h's
- * hx_vision_calib, through whose hx_vision_calib_save() hx-render writes
+ * hx_vision_calib, through whose hx_vision_calib_write() hx-render writes
  * these sets as the files hx-calib writes.
  */
 #ifndef HX_SIM_CAMERA_SIM_H

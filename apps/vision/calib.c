@@ -6,7 +6,6 @@
 #include "calib.h"
 #include "calib_cv.h"
 
-#include "hexavis/drivers/host_out.h"
 #include "hexavis/linalg.h"
 #include "hexavis/status.h"
 
@@ -284,6 +283,22 @@ int hx_vision_calibrate_stereo(const hx_vision_calib_config *cfg,
     return rc;
 }
 
+int hx_vision_calib_write(hx_host_out *o, const hx_vision_calib *calib, char *err,
+                          size_t err_size)
+{
+    if (o == NULL || calib == NULL) {
+        say(err, err_size, "write: bad arguments");
+        return HX_EINVAL;
+    }
+    char *text;
+    int rc = hx_calib_cv_yaml(calib, &text, err, err_size);
+    if (rc != HX_OK)
+        return rc;
+    hx_host_out_printf(o, "%s", text);
+    free(text);
+    return HX_OK;
+}
+
 int hx_vision_calib_save(const char *path, const hx_vision_calib *calib, char *err,
                          size_t err_size)
 {
@@ -291,29 +306,21 @@ int hx_vision_calib_save(const char *path, const hx_vision_calib *calib, char *e
         say(err, err_size, "save: bad arguments");
         return HX_EINVAL;
     }
-    char *text;
-    size_t len;
-    char why[512];
-    int rc = hx_calib_cv_yaml(calib, &text, &len, why, sizeof why);
-    if (rc != HX_OK) {
-        say(err, err_size, "%s: not written: %s", path, why);
-        return rc;
-    }
     /* Written beside path and renamed over it when whole (a device such as
      * /dev/null is written in place). */
     hx_host_out o;
     char msg[2 * HX_HOST_OUT_PATH_MAX];
-    rc = HX_CALIB_EIO;
-    if (hx_host_out_open(&o, path, NULL, msg, sizeof msg) == 0) {
-        hx_host_out_printf(&o, "%s", text);
-        if (hx_host_out_commit(&o, msg, sizeof msg) == 0)
-            rc = HX_OK;
-        else
-            hx_host_out_discard(&o);
-    }
-    free(text);
-    if (rc != HX_OK)
+    if (hx_host_out_open(&o, path, NULL, msg, sizeof msg) != 0) {
         say(err, err_size, "%s: not written: %s", path, msg);
+        return HX_CALIB_EIO;
+    }
+    int rc = hx_vision_calib_write(&o, calib, msg, sizeof msg);
+    if (rc == HX_OK && hx_host_out_commit(&o, msg, sizeof msg) != 0)
+        rc = HX_CALIB_EIO;
+    if (rc != HX_OK) {
+        hx_host_out_discard(&o);
+        say(err, err_size, "%s: not written: %s", path, msg);
+    }
     return rc;
 }
 

@@ -22,6 +22,7 @@
 #ifndef HEXAVIS_VISION_CALIB_H
 #define HEXAVIS_VISION_CALIB_H
 
+#include "hexavis/drivers/host_out.h"
 #include "hexavis/stereo.h"
 #include "hexavis/vec.h"
 #include "hexavis/markers.h"
@@ -192,6 +193,16 @@ int hx_vision_calib_rig(const hx_vision_calib *calib, hx_stereo_rig *rig);
  */
 int hx_vision_calib_save(const char *path, const hx_vision_calib *calib,
                          char *err, size_t err_size);
+
+/**
+ * @brief The YAML of hx_vision_calib_save() into an opened output, for a
+ *        caller that commits it with others as a set.  A failed write is
+ *        kept in o->err and reported by the commit.
+ * @retval HX_OK, HX_EINVAL, or HX_CALIB_EIO / HX_ENOSPC when the YAML could
+ *         not be made (err says why)
+ */
+int hx_vision_calib_write(hx_host_out *o, const hx_vision_calib *calib, char *err,
+                          size_t err_size);
 
 /**
  * @brief Read a calibration written by hx_vision_calib_save() (or by OpenCV's

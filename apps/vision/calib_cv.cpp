@@ -216,7 +216,7 @@ extern "C" int hx_calib_cv_undistort(const double K[9], const double *D, int n_d
     return HX_OK;
 }
 
-extern "C" int hx_calib_cv_yaml(const hx_vision_calib *c, char **text, size_t *len, char *err,
+extern "C" int hx_calib_cv_yaml(const hx_vision_calib *c, char **text, char *err,
                                 size_t err_size)
 {
     /* Made in memory: FileStorage does not report a failed write (a full
@@ -250,7 +250,6 @@ extern "C" int hx_calib_cv_yaml(const hx_vision_calib *c, char **text, size_t *l
     }
     std::memcpy(buf, yaml.c_str(), yaml.size() + 1);
     *text = buf;
-    *len = yaml.size();
     return HX_OK;
 }
 

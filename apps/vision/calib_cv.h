@@ -28,11 +28,9 @@ int hx_calib_cv_undistort(const double K[9], const double *D, int n_dist,
                           const double *R, const double *P, const float *in_px,
                           size_t n, float *out_px);
 
-/* The FileStorage YAML of a calibration, in a new heap buffer (the caller
- * frees it; NUL-terminated, *len without the NUL), and its read (without
- * the rig). */
-int hx_calib_cv_yaml(const hx_vision_calib *calib, char **text, size_t *len, char *err,
-                     size_t err_size);
+/* The FileStorage YAML of a calibration, in a new NUL-terminated heap
+ * buffer (the caller frees it), and its read (without the rig). */
+int hx_calib_cv_yaml(const hx_vision_calib *calib, char **text, char *err, size_t err_size);
 int hx_calib_cv_read(const char *path, hx_vision_calib *calib, char *err,
                      size_t err_size);
 

@@ -233,54 +233,14 @@ static int to_vision_calib(const char *path, const hx_camsim_calib *c, hx_vision
     return 0;
 }
 
-static int same(const double *a, const double *b, size_t n)
-{
-    for (size_t i = 0; i < n; i++)
-        if (!(fabs(a[i] - b[i]) <= 1e-9 * (1.0 + fabs(a[i]))))
-            return 0;
-    return 1;
-}
-
-/* The calibration through the one writer of that format, into a temporary,
- * then read back: the writer does not see every write error, so a file
- * that does not load as the same calibration (cut short) is refused. */
+/* The calibration into its staged file, committed with the others. */
 static int stage_calib(hx_host_out *st, const char *path, const hx_vision_calib *v)
 {
     char err[512];
     if (stage_open(st, path, NULL) != 0)
         return -1;
-    /* the writer renames a temporary of its own over the name it is given,
-     * which would replace a device (/dev/null) with a file */
-    if (st->direct) {
-        fprintf(stderr, "hx-render: %s: not a regular file: the calibration is not written to "
-                        "it\n", st->name);
-        return -1;
-    }
-    if (hx_vision_calib_save(st->file, v, err, sizeof err) != HX_OK) {
+    if (hx_vision_calib_write(st, v, err, sizeof err) != HX_OK) {
         fprintf(stderr, "hx-render: %s: not written: %s\n", st->name, err);
-        return -1;
-    }
-    static hx_vision_calib back;
-    int ok = hx_vision_calib_load(st->file, &back, err, sizeof err) == HX_OK &&
-             back.image_width == v->image_width && back.image_height == v->image_height &&
-             same(&back.square_mm, &v->square_mm, 1) && same(back.K[0], v->K[0], 9) &&
-             same(back.K[1], v->K[1], 9) &&
-             back.n_dist[0] == v->n_dist[0] && back.n_dist[1] == v->n_dist[1] &&
-             same(back.D[0], v->D[0], (size_t)v->n_dist[0]) &&
-             same(back.D[1], v->D[1], (size_t)v->n_dist[1]) && same(back.R, v->R, 9) &&
-             same(back.T, v->T, 3) && same(back.E, v->E, 9) && same(back.F, v->F, 9) &&
-             same(back.Rr[0], v->Rr[0], 9) && same(back.Rr[1], v->Rr[1], 9) &&
-             same(back.P[0], v->P[0], 12) && same(back.P[1], v->P[1], 12) &&
-             same(back.Q, v->Q, 16);
-    if (ok) {
-        /* the last lines hold no matrix: the file must still end with its newline */
-        FILE *f = fopen(st->file, "rb");
-        ok = f != NULL && fseek(f, -1, SEEK_END) == 0 && fgetc(f) == '\n';
-        if (f != NULL)
-            fclose(f);
-    }
-    if (!ok) {
-        fprintf(stderr, "hx-render: %s: cannot write the calibration (disk full?)\n", st->name);
         return -1;
     }
     return 0;
