@@ -67,7 +67,7 @@ const char *ctl_control_str(ctl_control c)
     return (unsigned)c < sizeof CONTROL_NAME / sizeof CONTROL_NAME[0] ? CONTROL_NAME[c] : "?";
 }
 
-int ctl_parse_control(const char *s, ctl_control *out)
+static int ctl_parse_control(const char *s, ctl_control *out)
 {
     for (unsigned i = 0; i < sizeof CONTROL_NAME / sizeof CONTROL_NAME[0]; i++)
         if (strcmp(s, CONTROL_NAME[i]) == 0) {
@@ -93,7 +93,7 @@ const char *ctl_mode_str(ctl_mode m)
     return "?";
 }
 
-int ctl_parse_mode(const char *s, ctl_mode *out)
+static int ctl_parse_mode(const char *s, ctl_mode *out)
 {
     if (strcmp(s, "hold") == 0) *out = CTL_MODE_HOLD;
     else if (strcmp(s, "p2p") == 0) *out = CTL_MODE_P2P;
@@ -103,7 +103,8 @@ int ctl_parse_mode(const char *s, ctl_mode *out)
     return 0;
 }
 
-int ctl_parse_pose(const char *s, hx_pose *out)
+/* "X,Y,Z,ALPHA,BETA,GAMMA" in mm and degrees. */
+static int ctl_parse_pose(const char *s, hx_pose *out)
 {
     float v[6];
     char buf[160];
@@ -411,7 +412,8 @@ static int apply_key(load_ctx *x, const char *sec, const char *key, const char *
         if (strcmp(key, "video_every") == 0)
             return get_int(x, key, v, 1, 100000, &c->video_every);
     } else if (strcmp(sec, "geometry") == 0) {
-        /* ctl_config_finish() rebuilds the geometry from the values kept */
+        /* the values are kept so that describe_geometry() can rebuild the
+         * geometry without one key, to name the one at fault */
         if (strlen(v) >= sizeof c->keys[0].value)
             return bad(x, "%s: '%s' is longer than %zu characters", key, v,
                        sizeof c->keys[0].value - 1);

@@ -135,11 +135,7 @@ int ctl_config_set(ctl_config *c, const char *section, const char *key, const ch
 /* The record of a key set in the file or on the command line, or NULL. */
 const ctl_key_set *ctl_config_key(const ctl_config *c, const char *section, const char *key);
 
-/* "X,Y,Z,ALPHA,BETA,GAMMA" in mm and degrees. */
-int ctl_parse_pose(const char *s, hx_pose *out);
-int ctl_parse_mode(const char *s, ctl_mode *out);
 const char *ctl_mode_str(ctl_mode m);
-int ctl_parse_control(const char *s, ctl_control *out);
 const char *ctl_control_str(ctl_control c);
 bool ctl_control_is_hybrid(ctl_control c);
 

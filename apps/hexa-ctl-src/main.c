@@ -39,7 +39,6 @@
 #include "hexavis/drivers/host_out.h"
 #include "hexavis/hal/can.h"
 #include "hexavis/hal/clock.h"
-#include "hexavis/ini.h"
 #include "hexavis/kinematics.h"
 #include "hexavis/pid.h"
 #include "hexavis/status.h"

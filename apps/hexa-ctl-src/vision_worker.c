@@ -17,6 +17,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <sys/resource.h>
 #include <sys/syscall.h>
 #include <time.h>
@@ -206,7 +207,7 @@ static int check_video(const char *path, char *msg, size_t msg_size)
     const char *slash = strrchr(path, '/');
     const char *base = slash != NULL ? slash + 1 : path;
     size_t n = strlen(base);
-    if (n <= 4 || strcmp(base + n - 4, ".avi") != 0) {
+    if (n <= 4 || strcasecmp(base + n - 4, ".avi") != 0) {
         snprintf(msg, msg_size, "[vision] video %s: the name must end in .avi", path);
         return -1;
     }
@@ -256,8 +257,7 @@ int ctl_vision_start(const ctl_config *cfg, ctl_vision **out, char *msg, size_t 
     return 0;
 fail:
     hx_vision_destroy(v->pipe);
-    if (v->cam != NULL)
-        hx_camera_close(v->cam);
+    hx_camera_close(v->cam);
     free(v);
     return status;
 }
