@@ -300,3 +300,16 @@ int hx_host_out_probe(const char *name, char *msg, size_t msg_size)
     unlink(file);
     return 0;
 }
+
+int hx_host_stdout_status(bool final)
+{
+    errno = 0;
+    /* flushing again gives the reason (errno) of a write that failed earlier */
+    int bad = fflush(stdout) != 0 || ferror(stdout);
+    int e = errno;
+    if (final && fclose(stdout) != 0 && !bad) {
+        bad = 1;
+        e = errno;
+    }
+    return bad ? -(e != 0 ? e : EIO) : 0;
+}

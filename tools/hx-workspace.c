@@ -599,10 +599,9 @@ int main(int argc, char **argv)
         else if (plotted < 0)
             status = 1;
     }
-    errno = 0;
-    if (fflush(stdout) != 0 || ferror(stdout)) {
-        fprintf(stderr, "hx-workspace: standard output: write error: %s\n",
-                errno ? strerror(errno) : "output error");
+    int out_rc = hx_host_stdout_status(false);
+    if (out_rc != 0) {
+        fprintf(stderr, "hx-workspace: standard output: write error: %s\n", strerror(-out_rc));
         status = 1;
     }
     return status;

@@ -8,6 +8,7 @@
 #include "pipeline.h"
 
 #include "hexavis/drivers/host_file.h"
+#include "hexavis/drivers/host_out.h"
 
 #include "hexavis/status.h"
 
@@ -111,22 +112,13 @@ static int check_combined(const hx_vision_config *cfg, const char *config_path)
 }
 
 /* 0 if everything printed so far reached stdout; else the message, 1. */
-static int stdout_failed(int final)
+static int stdout_failed(bool final)
 {
-    errno = 0;
-    int bad = ferror(stdout);
-    /* flushing again gives the reason (errno) of a failed write */
-    if ((bad || final) && fflush(stdout) != 0)
-        bad = 1;
-    int e = errno;
-    if (final && fclose(stdout) != 0 && !bad) {
-        bad = 1;
-        e = errno;
-    }
-    if (bad)
+    int rc = hx_host_stdout_status(final);
+    if (rc != 0)
         fprintf(stderr, "hx-pose: standard output: cannot write the results: %s\n",
-                e ? strerror(e) : "write error");
-    return bad;
+                strerror(-rc));
+    return rc != 0;
 }
 
 int main(int argc, char **argv)
@@ -289,14 +281,14 @@ int main(int argc, char **argv)
             print_pose_csv(&r.pose.pose);
             printf(",%.4g,%.4g,%d\n", (double)r.shape_raw.cost, (double)r.shape.cost, r.adjust_accepted);
         }
-        if (stdout_failed(0)) {
+        if (stdout_failed(false)) {
             status = 1;
             break;
         }
     }
     hx_vision_destroy(v);
     hx_camera_close(&cam.dev);
-    if (status == 0 && stdout_failed(1))
+    if (status == 0 && stdout_failed(true))
         status = 1;
     return status;
 }

@@ -219,12 +219,11 @@ static int pairs_from_list(const char *path, pair_list *p)
  * output file is written, so that a failed run leaves none behind. */
 static int stdout_failed(const char *what)
 {
-    errno = 0;
-    int bad = fflush(stdout) != 0 || ferror(stdout);
-    if (bad)
+    int rc = hx_host_stdout_status(false);
+    if (rc != 0)
         fprintf(stderr, "hx-calib: %s: standard output: cannot write the results: %s\n", what,
-                errno ? strerror(errno) : "write error");
-    return bad;
+                strerror(-rc));
+    return rc != 0;
 }
 
 static void print_mat(const char *name, const double *a, int rows, int cols)

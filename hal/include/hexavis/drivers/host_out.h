@@ -166,6 +166,15 @@ void hx_host_out_discard_set(hx_host_out *set, int n);
  */
 int hx_host_out_probe(const char *name, char *msg, size_t msg_size);
 
+/**
+ * @brief Whether all a program wrote to standard output reached it: stdout
+ *        is flushed, and with final also closed, so that a failure that
+ *        shows only then (a full disk, /dev/full) is seen.
+ * @retval 0   everything written
+ * @retval <0  the negative errno of the failure (-EIO when stdio gave none)
+ */
+int hx_host_stdout_status(bool final);
+
 #ifdef __cplusplus
 }
 #endif
