@@ -512,26 +512,23 @@ static const char *where(const ctl_config *c, const ctl_key_set *k, char *buf, s
     return buf;
 }
 
-/* The defaults with every [geometry] key set except skip (an index into
- * c->keys, or -1), then re-centred and checked. */
-static int geometry_with(const ctl_config *c, int skip, hx_kin_geometry *g)
+/* Whether g, re-centred as the controller uses it, is a usable robot. */
+static int geometry_usable(hx_kin_geometry *g)
 {
-    *g = hx_kin_default_geometry();
-    for (int i = 0; i < c->n_keys; i++)
-        if (i != skip && strcmp(c->keys[i].section, "geometry") == 0 &&
-            hx_kin_geometry_set(g, c->keys[i].key, c->keys[i].value) != HX_OK)
-            return HX_EINVAL; /* cannot happen: each was accepted when read */
     int rc = hx_kin_center_sockets(g);
     return rc == HX_OK ? hx_kin_check_geometry(g) : rc;
 }
 
-static int geometry_alone(const ctl_key_set *k)
+/* The defaults with the [geometry] keys of c->keys set (all but skip, or
+ * only the one index only; -1 for neither), then re-centred and checked. */
+static int geometry_with(const ctl_config *c, int skip, int only)
 {
     hx_kin_geometry g = hx_kin_default_geometry();
-    int rc = hx_kin_geometry_set(&g, k->key, k->value);
-    if (rc == HX_OK)
-        rc = hx_kin_center_sockets(&g);
-    return rc == HX_OK ? hx_kin_check_geometry(&g) : rc;
+    for (int i = 0; i < c->n_keys; i++)
+        if (i != skip && (only < 0 || i == only) && strcmp(c->keys[i].section, "geometry") == 0 &&
+            hx_kin_geometry_set(&g, c->keys[i].key, c->keys[i].value) != HX_OK)
+            return HX_EINVAL; /* cannot happen: each was accepted when read */
+    return geometry_usable(&g);
 }
 
 /*
@@ -544,19 +541,18 @@ static void describe_geometry(const ctl_config *c, int rc, char *msg, size_t siz
 {
     const char *why = rc == HX_EUNREACHABLE ? "an arm cannot reach the home pose" : hx_status_str(rc);
     int culprit[CTL_KEYS_MAX], n = 0, n_geom = 0, first = -1;
-    hx_kin_geometry g;
     for (int i = 0; i < c->n_keys; i++) {
         if (strcmp(c->keys[i].section, "geometry") != 0)
             continue;
         n_geom++;
         if (first < 0)
             first = i;
-        if (geometry_with(c, i, &g) == HX_OK)
+        if (geometry_with(c, i, -1) == HX_OK)
             culprit[n++] = i;
     }
     if (n == 0)
         for (int i = 0; i < c->n_keys && n == 0; i++)
-            if (strcmp(c->keys[i].section, "geometry") == 0 && geometry_alone(&c->keys[i]) != HX_OK)
+            if (strcmp(c->keys[i].section, "geometry") == 0 && geometry_with(c, -1, i) != HX_OK)
                 culprit[n++] = i;
     char loc[CTL_PATH_MAX + 16];
     if (n_geom == 0) {
@@ -591,9 +587,7 @@ int ctl_config_finish(ctl_config *c, char *msg, size_t msg_size)
 {
     char loc[CTL_PATH_MAX + 16];
     hx_kin_geometry g = c->geom;
-    int rc = hx_kin_center_sockets(&g);
-    if (rc == HX_OK)
-        rc = hx_kin_check_geometry(&g);
+    int rc = geometry_usable(&g);
     if (rc != HX_OK) {
         describe_geometry(c, rc, msg, msg_size);
         return -1;
