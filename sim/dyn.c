@@ -487,6 +487,15 @@ static void place(hx_dyn *d, const float theta[NA], const float omega[NA])
     d->last_h_s = 0.0f;
 }
 
+float hx_dyn_mesh_omega_rad_s(const hx_dyn_config *cfg)
+{
+    float l_m = cfg->geometry.arm_mm * 1e-3f;
+    float half_rod = 0.5f * cfg->rod_mass_kg; /* the elbow half, coupling or not */
+    float i_a = cfg->arm_mass_kg * l_m * l_m / 3.0f + half_rod * l_m * l_m;
+    float i_r = cfg->gear_ratio * cfg->gear_ratio * cfg->rotor_inertia_kgm2;
+    return sqrtf(cfg->gear_stiffness_nm_per_rad * (1.0f / i_r + 1.0f / i_a));
+}
+
 int hx_dyn_create(const hx_dyn_config *cfg, hx_dyn **out)
 {
     if (out != NULL)
@@ -508,9 +517,7 @@ int hx_dyn_create(const hx_dyn_config *cfg, hx_dyn **out)
     float r_a = (cfg->arm_mass_kg * 0.5f * l_m + half_rod * l_m) / m_a;
     float i_a = cfg->arm_mass_kg * l_m * l_m / 3.0f + half_rod * l_m * l_m;
     /* explicit mesh spring: ω h <= 0.5 */
-    float i_r = cfg->gear_ratio * cfg->gear_ratio * cfg->rotor_inertia_kgm2;
-    float w2 = cfg->gear_stiffness_nm_per_rad * (1.0f / i_r + 1.0f / i_a);
-    if (sqrtf(w2) * cfg->max_substep_s > 0.5f)
+    if (hx_dyn_mesh_omega_rad_s(cfg) * cfg->max_substep_s > 0.5f)
         return HX_EINVAL;
 
     hx_dyn *d = calloc(1, sizeof *d);

@@ -246,6 +246,14 @@ hx_dyn_config hx_dyn_default_config(void);
  */
 int hx_dyn_create(const hx_dyn_config *cfg, hx_dyn **out);
 
+/**
+ * @brief ω of the gear mesh mode at home, rad/s, whose ω max_substep_s
+ *        <= 0.5 hx_dyn_create() insists on: √(k (1/I_rotor,arm + 1/I_arm)),
+ *        I_rotor,arm = N² rotor_inertia_kgm2.  Not finite for settings
+ *        hx_dyn_create() would refuse anyway (no inertia).
+ */
+float hx_dyn_mesh_omega_rad_s(const hx_dyn_config *cfg);
+
 /** @brief Free the instance; NULL is a no-op. */
 void hx_dyn_destroy(hx_dyn *dyn);
 

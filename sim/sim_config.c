@@ -6,6 +6,7 @@
 #include "hexavis/ini.h"
 #include "hexavis/status.h"
 
+#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -600,24 +601,17 @@ static int dyn_check(const ini_ctx *x, char *err, size_t n)
     hx_dyn_destroy(d);
     if (rc == HX_OK)
         return 0;
+    /* The longest substep the mesh mode allows; when the settings pass
+     * with it, the substep was what failed. */
     hx_dyn_config p = x->c->dyn;
-    float bad = p.max_substep_s, good = 0.0f;
-    for (int i = 0; i < 64 && good == 0.0f; i++) { /* a substep it takes */
-        p.max_substep_s = bad * 0.5f;
-        if (!(p.max_substep_s > 0.0f))
-            break;
+    const float omega = hx_dyn_mesh_omega_rad_s(&p);
+    float good = 0.0f;
+    if (isfinite(omega) && omega > 0.0f) {
+        p.max_substep_s = 0.5f / omega;
+        while (p.max_substep_s > 0.0f && omega * p.max_substep_s > 0.5f)
+            p.max_substep_s = nextafterf(p.max_substep_s, 0.0f);
         if (hx_dyn_create(&p, &d) == HX_OK)
             good = p.max_substep_s;
-        else
-            bad = p.max_substep_s;
-        hx_dyn_destroy(d);
-    }
-    for (int i = 0; i < 20 && good > 0.0f; i++) { /* the largest, within 1e-6 */
-        p.max_substep_s = 0.5f * (good + bad);
-        if (hx_dyn_create(&p, &d) == HX_OK)
-            good = p.max_substep_s;
-        else
-            bad = p.max_substep_s;
         hx_dyn_destroy(d);
     }
     unsigned sub_line = key_line(x, "max_substep_s");
