@@ -448,7 +448,6 @@ typedef struct ini_ctx {
     const char *file;
     unsigned key_line[N_KEYS];  /* the line that set keys[i]; 0: not in the file */
     unsigned fault_line[HX_SIM_FAULTS_MAX]; /* the first key of [fault<i+1>]; 0: none */
-    unsigned fault_node_line[HX_SIM_FAULTS_MAX];
     unsigned fault_code_line[HX_SIM_FAULTS_MAX];
     unsigned geometry_first, geometry_last, arm_mm_line;
     unsigned dynamics_last;     /* the last [dynamics] or [disturbances] key */
@@ -480,7 +479,6 @@ static int fault_key(ini_ctx *x, const char *section, const char *key, const cha
             return -1;
         f->node_id = (int)u;
         f->from = (hx_sim_origin){x->file, line, NULL};
-        x->fault_node_line[i - 1] = line;
     } else if (strcmp(key, "kind") == 0) {
         if (parse_kind(v, &f->kind) != 0) {
             msg(x->why, sizeof x->why, "%s '%s' is not " KIND_NAMES, name, v);
@@ -572,7 +570,7 @@ static int faults_check(const ini_ctx *x, char *err, size_t n)
                 x->file, x->fault_line[j], j + 1, i + 1);
             return -1;
         }
-        if (x->fault_node_line[i] == 0) {
+        if (c->faults[i].from.line == 0) { /* set with the node key */
             msg(err, n, "%s:%u: [fault%d] has no node key (the node-ID, required)", x->file,
                 x->fault_line[i], i + 1);
             return -1;
