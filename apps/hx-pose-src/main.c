@@ -80,37 +80,6 @@ static void print_set_json(const char *name, const hx_marker_set *m)
     printf("}");
 }
 
-/* The settings hx_vision_create() refuses although each key alone was in
- * its range, named with their keys: 0, or 1 after the message. */
-static int check_combined(const hx_vision_config *cfg, const char *config_path)
-{
-    const hx_detect_config *d = &cfg->detect;
-    const char *src = config_path != NULL ? config_path : "the defaults";
-    if (d->min_area_px > d->max_area_px) {
-        fprintf(stderr, "hx-pose: %s: [detect] min_area_px (%g) is above max_area_px (%g): no "
-                        "blob area can pass; min_area_px must be <= max_area_px\n",
-                src, (double)d->min_area_px, (double)d->max_area_px);
-        return 1;
-    }
-    if (d->open_kernel_px > 0 && d->open_kernel_px % 2 == 0) {
-        fprintf(stderr, "hx-pose: %s: [detect] open_kernel_px = %d: must be 0 (off) or odd\n",
-                src, d->open_kernel_px);
-        return 1;
-    }
-    for (int i = 0; i < HX_MARKER_COUNT; i++) {
-        const hx_hsv_range *r = &d->hsv[i];
-        const char *ch = r->s_min > r->s_max ? "s" : r->v_min > r->v_max ? "v" : NULL;
-        if (ch != NULL) {
-            fprintf(stderr, "hx-pose: %s: [marker.%s] %s_min (%d) is above %s_max (%d): the "
-                            "range is empty; %s_min must be <= %s_max\n",
-                    src, hx_marker_name(i), ch, ch[0] == 's' ? r->s_min : r->v_min, ch,
-                    ch[0] == 's' ? r->s_max : r->v_max, ch, ch);
-            return 1;
-        }
-    }
-    return 0;
-}
-
 /* 0 if everything printed so far reached stdout; else the message, 1. */
 static int stdout_failed(bool final)
 {
@@ -197,8 +166,6 @@ int main(int argc, char **argv)
             return 2;
         }
     }
-    if (check_combined(&cfg, config_path) != 0)
-        return 1;
     static hx_vision_calib calib;
     if (calib_path != NULL) {
         char err[256];

@@ -203,12 +203,25 @@ int hx_detect_config_set(hx_detect_config *cfg, const char *section, const char 
  * @param name   the file name used in msg
  * @param msg    receives "name:line: reason" on failure, may be NULL
  * @retval HX_OK     every key applied
- * @retval HX_EINVAL an unknown section or key, or a bad value
+ * @retval HX_EINVAL an unknown section or key, or a bad value, or values
+ *                   each in range that cannot go together
+ *                   (hx_detect_config_check())
  * @retval HX_EPROTO a line that is not INI
  * @retval HX_ENOSPC a line longer than 1000 characters
  */
 int hx_detect_config_load(hx_detect_config *cfg, const char *text, size_t len,
                           const char *name, char *msg, size_t msg_size);
+
+/**
+ * @brief The settings that are each in range but cannot go together, as
+ *        hx_detector_create() refuses them, named: min_area_px above
+ *        max_area_px, an even open_kernel_px, an empty s or v range.
+ * @param name the file name used in msg ("name: [detect] ...")
+ * @retval HX_OK     none
+ * @retval HX_EINVAL one, named in msg
+ */
+int hx_detect_config_check(const hx_detect_config *cfg, const char *name, char *msg,
+                           size_t msg_size);
 
 /** @brief A settings setter for hx_vision_ini_load(): returns as
  *         hx_detect_config_set() (1 for a section it does not own). */

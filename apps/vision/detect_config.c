@@ -191,10 +191,41 @@ static int set_detect(void *cfg, const char *section, const char *key, const cha
     return hx_detect_config_set(cfg, section, key, value, why);
 }
 
+int hx_detect_config_check(const hx_detect_config *d, const char *name, char *msg,
+                           size_t msg_size)
+{
+    if (name == NULL)
+        name = "<text>";
+    if (d->min_area_px > d->max_area_px) {
+        snprintf(msg, msg_size, "%s: [detect] min_area_px (%g) is above max_area_px (%g): no "
+                                "blob area can pass; min_area_px must be <= max_area_px",
+                 name, (double)d->min_area_px, (double)d->max_area_px);
+        return HX_EINVAL;
+    }
+    if (d->open_kernel_px > 0 && d->open_kernel_px % 2 == 0) {
+        snprintf(msg, msg_size, "%s: [detect] open_kernel_px = %d: must be 0 (off) or odd", name,
+                 d->open_kernel_px);
+        return HX_EINVAL;
+    }
+    for (int i = 0; i < HX_MARKER_COUNT; i++) {
+        const hx_hsv_range *r = &d->hsv[i];
+        const char *ch = r->s_min > r->s_max ? "s" : r->v_min > r->v_max ? "v" : NULL;
+        if (ch != NULL) {
+            snprintf(msg, msg_size, "%s: [marker.%s] %s_min (%d) is above %s_max (%d): the "
+                                    "range is empty; %s_min must be <= %s_max",
+                     name, hx_marker_name(i), ch, ch[0] == 's' ? r->s_min : r->v_min, ch,
+                     ch[0] == 's' ? r->s_max : r->v_max, ch, ch);
+            return HX_EINVAL;
+        }
+    }
+    return HX_OK;
+}
+
 int hx_detect_config_load(hx_detect_config *cfg, const char *text, size_t len,
                           const char *name, char *msg, size_t msg_size)
 {
-    return hx_vision_ini_load(set_detect, cfg,
-                              "unknown section: expected [detect] or [marker.<colour>]", text,
-                              len, name, msg, msg_size);
+    int rc = hx_vision_ini_load(set_detect, cfg,
+                                "unknown section: expected [detect] or [marker.<colour>]", text,
+                                len, name, msg, msg_size);
+    return rc == HX_OK ? hx_detect_config_check(cfg, name, msg, msg_size) : rc;
 }

@@ -328,8 +328,9 @@ static int set_vision(void *cfg, const char *section, const char *key, const cha
 int hx_vision_config_load(hx_vision_config *cfg, const char *text, size_t len,
                           const char *name, char *msg, size_t msg_size)
 {
-    return hx_vision_ini_load(
+    int rc = hx_vision_ini_load(
         set_vision, cfg,
         "unknown section: expected [pipeline], [pose], [detect] or [marker.<colour>]", text, len,
         name, msg, msg_size);
+    return rc == HX_OK ? hx_detect_config_check(&cfg->detect, name, msg, msg_size) : rc;
 }

@@ -159,6 +159,18 @@ static void config_ini(void **state)
     const char bad[] = "[pose]\nrobot_from_cam_t_mm = 1 2\n";
     assert_int_equal(hx_vision_config_load(&cfg, bad, strlen(bad), "v.ini", msg, sizeof msg), HX_EINVAL);
     assert_string_equal(msg, "v.ini:2: expected three lengths in mm: x y z");
+    /* each in range, together impossible: named (hexa-ctl and hx-pose
+     * both read their vision settings through this) */
+    hx_vision_config fresh = hx_vision_default_config();
+    const char area[] = "[detect]\nmin_area_px = 5000\nmax_area_px = 10\n";
+    assert_int_equal(hx_vision_config_load(&fresh, area, strlen(area), "v.ini", msg, sizeof msg),
+                     HX_EINVAL);
+    assert_non_null(strstr(msg, "v.ini: [detect] min_area_px (5000) is above max_area_px (10)"));
+    fresh = hx_vision_default_config();
+    const char kernel[] = "[detect]\nopen_kernel_px = 4\n";
+    assert_int_equal(hx_vision_config_load(&fresh, kernel, strlen(kernel), "v.ini", msg, sizeof msg),
+                     HX_EINVAL);
+    assert_non_null(strstr(msg, "open_kernel_px = 4"));
 }
 
 /* The simulated camera with parallel ideal pinholes: the rectified rig is
