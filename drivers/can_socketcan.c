@@ -55,6 +55,7 @@ const struct hx_can_socketcan_sys hx_can_socketcan_sys_linux = {
     .socket = socket,
     .ioctl = linux_ioctl,
     .setsockopt = setsockopt,
+    .getsockopt = getsockopt,
     .bind = bind,
     .write = write,
     .recvmsg = recvmsg,
@@ -163,9 +164,24 @@ static int take_deferred(hx_can_socketcan *sc)
     return r;
 }
 
+/* The socket's pending error, which poll() keeps reporting as POLLERR until
+ * it is read.  POLLERR with none pending would mean something on the error
+ * queue, which this driver never asks for and so never reads: -EIO, because
+ * polling again would wake at once, for ever. */
+static int pending_error(const hx_can_socketcan *sc)
+{
+    int err = 0;
+    socklen_t len = sizeof err;
+    if (sc->sys->getsockopt(sc->fd, SOL_SOCKET, SO_ERROR, &err, &len) != 0)
+        return -errno;
+    return err != 0 ? -err : -EIO;
+}
+
 /* Sleep in poll() until the socket is readable (want_rx), writable (frames
  * queued and no back-off running), the back-off ends, or the deadline.
- * Returns revents (0 on timeout or signal) or a negative errno. */
+ * Returns 0 (ready, timeout or signal: the caller looks again), or a
+ * negative errno when the socket has failed: then every later poll() would
+ * return at once, so the caller must stop. */
 static int wait_io(hx_can_socketcan *sc, bool want_rx, uint64_t deadline)
 {
     uint64_t now = sc->sys->mono_ns();
@@ -182,7 +198,15 @@ static int wait_io(hx_can_socketcan *sc, bool want_rx, uint64_t deadline)
     int n = sc->sys->poll(&p, 1, timeout_ns);
     if (n < 0)
         return errno == EINTR ? 0 : -errno;
-    return n == 0 ? 0 : p.revents;
+    if (n == 0)
+        return 0;
+    if (p.revents & POLLNVAL)
+        return -EBADF;
+    if (p.revents & POLLERR)
+        return pending_error(sc); /* CAN_RAW's ENETDOWN when the interface goes down */
+    if (p.revents & POLLHUP)
+        return -ENETDOWN;
+    return 0;
 }
 
 /* ---- error frames -------------------------------------------------------- */
@@ -345,7 +369,6 @@ static int sc_open(hx_can *dev, const char *name)
         return -EINVAL;
     if (sc->fd >= 0)
         return -EALREADY;
-    memcpy(sc->ifname, name, len + 1u);
 
     sc->fd = sys->socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
     if (sc->fd < 0) {
@@ -360,10 +383,6 @@ static int sc_open(hx_can *dev, const char *name)
     if (sys->ioctl(sc->fd, SIOCGIFINDEX, &ifr) != 0)
         return fail_open(sc, -errno);
     int ifindex = ifr.ifr_ifindex;
-    if (sys->ioctl(sc->fd, SIOCGIFFLAGS, &ifr) != 0)
-        return fail_open(sc, -errno);
-    if (!(ifr.ifr_flags & IFF_UP))
-        return fail_open(sc, -ENETDOWN);
 
     can_err_mask_t err_mask = CAN_ERR_MASK;
     if (sys->setsockopt(sc->fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) != 0)
@@ -373,8 +392,7 @@ static int sc_open(hx_can *dev, const char *name)
     int ts_flags = SOF_TIMESTAMPING_RX_SOFTWARE | SOF_TIMESTAMPING_SOFTWARE;
     /* Without kernel stamps frames are stamped when read (meta.hw_timestamp
      * says which), which is worse but no reason to refuse the bus. */
-    sc->kernel_timestamps =
-        sys->setsockopt(sc->fd, SOL_SOCKET, SO_TIMESTAMPING, &ts_flags, sizeof ts_flags) == 0;
+    (void)sys->setsockopt(sc->fd, SOL_SOCKET, SO_TIMESTAMPING, &ts_flags, sizeof ts_flags);
     if (sc->rcvbuf_bytes > 0 &&
         sys->setsockopt(sc->fd, SOL_SOCKET, SO_RCVBUF, &sc->rcvbuf_bytes,
                         sizeof sc->rcvbuf_bytes) != 0)
@@ -386,6 +404,12 @@ static int sc_open(hx_can *dev, const char *name)
     addr.can_ifindex = ifindex;
     if (sys->bind(sc->fd, (const struct sockaddr *)&addr, sizeof addr) != 0)
         return fail_open(sc, -errno);
+    /* After bind, which is what refuses an interface that is not a CAN one
+     * (ENODEV): a down eth0 is "not CAN", not "down". */
+    if (sys->ioctl(sc->fd, SIOCGIFFLAGS, &ifr) != 0)
+        return fail_open(sc, -errno);
+    if (!(ifr.ifr_flags & IFF_UP))
+        return fail_open(sc, -ENETDOWN);
 
     if (hx_can_txq_init(&sc->txq, &sc->txq_cfg, sc->txq_slots, sizeof sc->txq_slots) != HX_OK)
         return fail_open(sc, -EINVAL); /* capacity was checked by init: unreachable */
@@ -421,6 +445,8 @@ static int sc_send(hx_can *dev, const hx_can_frame *frame, int64_t timeout_us)
         return -EBADF;
     if (sc->deferred_err != 0)
         return take_deferred(sc);
+    if (sc->state == HX_CAN_STATE_BUS_OFF)
+        return -ENETDOWN;
 
     uint64_t deadline = deadline_after(sc, timeout_us);
     int r = drain(sc);
@@ -439,8 +465,10 @@ static int sc_send(hx_can *dev, const hx_can_frame *frame, int64_t timeout_us)
             return -ENOBUFS;
         }
         int w = wait_io(sc, false, deadline);
-        if (w < 0)
+        if (w < 0) {
+            sc->stats.tx_errors++;
             return w;
+        }
         r = drain(sc);
         if (r != 0 && r != -EAGAIN)
             return r;
@@ -465,8 +493,10 @@ static int sc_recv(hx_can *dev, hx_can_frame *frame, hx_can_rx_meta *meta, int64
         if (sc->sys->mono_ns() >= deadline)
             return -EAGAIN;
         int w = wait_io(sc, true, deadline);
-        if (w < 0)
+        if (w < 0) {
+            sc->stats.rx_errors++;
             return w;
+        }
     }
 }
 
@@ -478,6 +508,9 @@ static int sc_flush(hx_can *dev, int64_t timeout_us)
         return -EBADF;
     if (sc->deferred_err != 0)
         return take_deferred(sc);
+    /* Only hx_can_recv() can learn of the restart, so waiting here could not end it. */
+    if (sc->state == HX_CAN_STATE_BUS_OFF && hx_can_txq_count(&sc->txq) > 0u)
+        return -ENETDOWN;
     uint64_t deadline = deadline_after(sc, timeout_us);
     for (;;) {
         int r = drain(sc);
@@ -486,8 +519,10 @@ static int sc_flush(hx_can *dev, int64_t timeout_us)
         if (sc->sys->mono_ns() >= deadline)
             return -ETIMEDOUT;
         int w = wait_io(sc, false, deadline);
-        if (w < 0)
+        if (w < 0) {
+            sc->stats.tx_errors++;
             return w;
+        }
     }
 }
 

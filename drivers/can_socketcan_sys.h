@@ -20,6 +20,7 @@ struct hx_can_socketcan_sys {
     int (*socket)(int domain, int type, int protocol);
     int (*ioctl)(int fd, unsigned long request, void *arg); /* SIOCGIFINDEX, SIOCGIFFLAGS */
     int (*setsockopt)(int fd, int level, int name, const void *value, socklen_t len);
+    int (*getsockopt)(int fd, int level, int name, void *value, socklen_t *len); /* SO_ERROR */
     int (*bind)(int fd, const struct sockaddr *addr, socklen_t len);
     ssize_t (*write)(int fd, const void *buf, size_t len);
     ssize_t (*recvmsg)(int fd, struct msghdr *msg, int flags);

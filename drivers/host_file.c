@@ -17,12 +17,13 @@ int hx_host_read_file(const char *path, size_t max_bytes, char **text, size_t *l
     char *buf = malloc(cap);
     int rc = buf == NULL ? -ENOMEM : 0;
     while (rc == 0) {
+        errno = 0; /* stdio need not set it: EIO then */
         n += fread(buf + n, 1, cap - n, f);
         if (max_bytes != 0 && n > max_bytes) {
             rc = -EFBIG;
         } else if (n < cap) {
             if (ferror(f))
-                rc = -EIO;
+                rc = -(errno != 0 ? errno : EIO);
             break;
         } else {
             char *grown = realloc(buf, cap * 2);

@@ -1,6 +1,7 @@
 #include "hexavis/drivers/host_out.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -150,18 +151,32 @@ int hx_host_out_open(hx_host_out *o, const char *name, const char *suffix, char 
         if (fd < 0) {
             rc = fd;
         } else {
-            /* the mode fopen() would leave: the replaced file's, or a new one's */
+            /* the owner and mode fopen() would leave: the replaced file's, or a
+             * new one's */
             struct stat st;
-            mode_t mode;
+            mode_t mode = 0;
+            int e = 0;
             if (stat(o->path, &st) == 0) {
-                mode = st.st_mode & 0777;
+                /* Only root may give a file away (EPERM; EINVAL: an id not
+                 * mapped in this user namespace).  Otherwise the file stays
+                 * the writer's, and a setuid, setgid or sticky bit meant for
+                 * another owner is not handed to this one. */
+                if (fchown(fd, st.st_uid, st.st_gid) == 0)
+                    mode = st.st_mode & 07777;
+                else if (errno == EPERM || errno == EINVAL)
+                    mode = st.st_mode & 0777;
+                else
+                    e = errno;
             } else {
                 mode_t mask = umask(0);
                 umask(mask);
                 mode = 0666 & ~mask;
             }
-            if (fchmod(fd, mode) != 0 || (o->f = fdopen(fd, "w")) == NULL) {
-                int e = errno;
+            if (e == 0 && fchmod(fd, mode) != 0)
+                e = errno;
+            if (e == 0 && (o->f = fdopen(fd, "w")) == NULL)
+                e = errno;
+            if (e != 0) {
                 rc = fail(-e, msg, msg_size, "%s: cannot open %s: %s", name, o->file,
                           strerror(e));
                 close(fd);
@@ -229,6 +244,25 @@ int hx_host_out_close(hx_host_out *o, char *msg, size_t msg_size)
     return 0;
 }
 
+/* fsync the directory of path (absolute), which makes a rename in it
+ * durable; 0 or a negative errno. */
+static int sync_dir(const char *path)
+{
+    char dir[HX_HOST_OUT_PATH_MAX];
+    const char *slash = strrchr(path, '/');
+    size_t n = slash == path ? 1 : (size_t)(slash - path);
+    memcpy(dir, path, n);
+    dir[n] = '\0';
+    int fd = open(dir, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (fd < 0)
+        return -errno;
+    /* EINVAL: a file system that cannot sync a directory, so nothing to wait for */
+    int rc = fsync(fd) != 0 && errno != EINVAL ? -errno : 0;
+    if (close(fd) != 0 && rc == 0)
+        rc = -errno;
+    return rc;
+}
+
 int hx_host_out_commit(hx_host_out *o, char *msg, size_t msg_size)
 {
     int rc = hx_host_out_close(o, msg, msg_size);
@@ -240,6 +274,11 @@ int hx_host_out_commit(hx_host_out *o, char *msg, size_t msg_size)
                     strerror(e));
     }
     o->file[0] = '\0';
+    rc = o->direct ? 0 : sync_dir(o->path);
+    if (rc != 0)
+        return fail(rc, msg, msg_size, "%s: written and in place, but its directory could "
+                    "not be synced, so a crash may still undo the rename: %s", o->name,
+                    strerror(-rc));
     return 0;
 }
 
@@ -291,7 +330,7 @@ int hx_host_out_probe(const char *name, char *msg, size_t msg_size)
     char path[HX_HOST_OUT_PATH_MAX], file[HX_HOST_OUT_PATH_MAX];
     bool direct;
     int rc = hx_host_out_resolve(name, path, sizeof path, &direct, msg, msg_size);
-    if (rc != 0)
+    if (rc != 0 || direct) /* a device or FIFO is written in place: nothing to create */
         return rc;
     int fd = make_temp(name, path, "", file, sizeof file, msg, msg_size);
     if (fd < 0)

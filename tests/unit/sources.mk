@@ -61,3 +61,5 @@ UNIT_TESTS += sim_camera_truth
 UNIT_TESTS += vision_video
 # Output files written under a temporary and renamed when whole (drivers/host_out.c).
 UNIT_TESTS += host_out
+# Reading whole files on the host (drivers/host_file.c).
+UNIT_TESTS += host_file

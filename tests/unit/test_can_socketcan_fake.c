@@ -2,8 +2,9 @@
  * The SocketCAN driver against a fake system-call table: open and its error
  * mapping, the TX queue under EAGAIN / ENOBUFS (priority, stale PDO
  * replacement, full queue, no busy spin), receive with control messages
- * (timestamps, SO_RXQ_OVFL, MSG_CTRUNC) and error-frame decoding.  Time is
- * the fake's: poll() advances it by its timeout, so nothing here sleeps.
+ * (timestamps, SO_RXQ_OVFL, MSG_CTRUNC), error-frame decoding, bus-off, and
+ * a socket that fails (POLLERR, POLLHUP, POLLNVAL).  Time is the fake's:
+ * poll() advances it by its timeout, so nothing here sleeps.
  */
 #include "hx_test.h"
 
@@ -55,6 +56,10 @@ static struct fake {
     int pollout_polls; /* polls that asked for POLLOUT */
     rx_item rx[16];
     int n_rx, rx_pos;
+    /* the socket's pending error (SO_ERROR), as CAN_RAW sets it when the
+     * interface goes down: POLLERR while set, taken by getsockopt() or recvmsg() */
+    int so_error;
+    short poll_extra; /* revents poll() adds whatever was asked (POLLHUP, ...) */
 } F;
 
 static int f_socket(int d, int t, int p)
@@ -110,6 +115,17 @@ static int f_setsockopt(int fd, int level, int name, const void *val, socklen_t 
     return 0;
 }
 
+static int f_getsockopt(int fd, int level, int name, void *val, socklen_t *len)
+{
+    assert_int_equal(fd, FAKE_FD);
+    assert_int_equal(level, SOL_SOCKET);
+    assert_int_equal(name, SO_ERROR);
+    assert_int_equal(*len, sizeof(int));
+    memcpy(val, &F.so_error, sizeof F.so_error);
+    F.so_error = 0;
+    return 0;
+}
+
 static int f_bind(int fd, const struct sockaddr *a, socklen_t len)
 {
     assert_int_equal(fd, FAKE_FD);
@@ -161,6 +177,11 @@ static ssize_t f_recvmsg(int fd, struct msghdr *m, int flags)
 {
     assert_int_equal(fd, FAKE_FD);
     assert_true(flags & MSG_DONTWAIT);
+    if (F.so_error) { /* the kernel reports a pending error before any frame */
+        errno = F.so_error;
+        F.so_error = 0;
+        return -1;
+    }
     if (F.rx_pos == F.n_rx) {
         errno = EAGAIN;
         return -1;
@@ -198,6 +219,9 @@ static int f_poll(struct pollfd *p, nfds_t n, int64_t timeout_ns)
         p->revents |= POLLOUT;
     if ((p->events & POLLIN) && F.rx_pos < F.n_rx)
         p->revents |= POLLIN;
+    if (F.so_error)
+        p->revents |= POLLERR;
+    p->revents |= F.poll_extra;
     if (p->revents)
         return 1;
     if (timeout_ns < 0)
@@ -220,6 +244,7 @@ static const struct hx_can_socketcan_sys fake_sys = {
     .socket = f_socket,
     .ioctl = f_ioctl,
     .setsockopt = f_setsockopt,
+    .getsockopt = f_getsockopt,
     .bind = f_bind,
     .write = f_write,
     .recvmsg = f_recvmsg,
@@ -338,6 +363,10 @@ static void test_open_errors(void **state)
     assert_int_equal(F.close_calls, 1); /* the socket is not leaked */
     fake_reset();
     F.bind_errno = ENODEV; /* what CAN_RAW says for a non-CAN interface */
+    expect_open_error(-ENODEV, "no such CAN interface");
+    fake_reset();
+    F.bind_errno = ENODEV; /* a non-CAN interface that is also down: not CAN first */
+    F.if_flags = 0;
     expect_open_error(-ENODEV, "no such CAN interface");
     fake_reset();
     F.if_flags = 0;
@@ -757,6 +786,86 @@ static void test_error_frames_decoded(void **state)
     assert_int_equal(st.rx_frames, 1);
 }
 
+/* Bus-off as read from an error frame: send refuses, and flush with frames
+ * queued, until the restart is read; the queued frame then leaves. */
+static void test_bus_off_refuses_until_restart(void **state)
+{
+    (void)state;
+    hx_can *dev = open_dev(8, 0);
+    hx_can_frame a = hx_test_frame_fill(0x201, 0, 1, 1), b = hx_test_frame_fill(0x202, 0, 1, 2), f;
+
+    F.write_script[F.n_script++] = ENOBUFS;
+    assert_int_equal(hx_can_send(dev, &a, 0), 0); /* queued, back-off running */
+    F.rx[F.n_rx++] = err_frame(CAN_ERR_BUSOFF, 0, 0, 0);
+    assert_int_equal(hx_can_recv(dev, &f, NULL, 0), -EAGAIN);
+    expect_state(dev, HX_CAN_STATE_BUS_OFF);
+    int writes = F.write_calls;
+    assert_int_equal(hx_can_send(dev, &b, HX_CAN_FOREVER), -ENETDOWN);
+    assert_int_equal(hx_can_flush(dev, HX_CAN_FOREVER), -ENETDOWN);
+    assert_int_equal(F.write_calls, writes);
+    assert_int_equal(F.poll_calls, 0);
+    hx_can_stats st = stats_of(dev);
+    assert_int_equal(st.tx_pending, 1); /* a stays queued, b was never taken */
+    assert_int_equal(st.tx_queued, 1);
+
+    F.rx[F.n_rx++] = err_frame(CAN_ERR_RESTARTED, 0, 0, 0);
+    assert_int_equal(hx_can_recv(dev, &f, NULL, 0), -EAGAIN);
+    expect_state(dev, HX_CAN_STATE_ERROR_ACTIVE);
+    assert_int_equal(hx_can_flush(dev, HX_CAN_FOREVER), 0);
+    assert_int_equal(hx_can_send(dev, &b, 0), 0);
+    assert_int_equal(F.n_written, 2);
+    assert_int_equal(F.written[0].can_id, 0x201);
+    assert_int_equal(F.written[1].can_id, 0x202);
+}
+
+/* The interface goes down while send waits for room in a full queue (the
+ * back-off running, so no POLLOUT asked): POLLERR at once, every time, until
+ * the error is read.  Send, then flush, return it after one poll each. */
+static void test_socket_error_ends_the_wait(void **state)
+{
+    (void)state;
+    hx_can *dev = open_dev(2, 0);
+    F.write_default = ENOBUFS;
+    hx_can_frame s1 = hx_test_frame_fill(0x601, 0, 8, 1);
+    hx_can_frame s2 = hx_test_frame_fill(0x602, 0, 8, 2);
+    hx_can_frame s3 = hx_test_frame_fill(0x603, 0, 8, 3);
+    assert_int_equal(hx_can_send(dev, &s1, 0), 0);
+    assert_int_equal(hx_can_send(dev, &s2, 0), 0);
+
+    F.so_error = ENETDOWN;
+    assert_int_equal(hx_can_send(dev, &s3, 10000), -ENETDOWN);
+    assert_int_equal(F.poll_calls, 1);
+    assert_int_equal(F.so_error, 0); /* read, so no later call sees it again */
+    F.so_error = ENETDOWN;
+    assert_int_equal(hx_can_flush(dev, HX_CAN_FOREVER), -ENETDOWN);
+    assert_int_equal(F.poll_calls, 2);
+    hx_can_stats st = stats_of(dev);
+    assert_int_equal(st.tx_errors, 2);
+    assert_int_equal(st.tx_rejected, 0);
+    assert_int_equal(st.tx_pending, 2);
+}
+
+/* recv: a pending error comes from recvmsg() before any wait; a socket that
+ * fails during the wait ends it, whatever poll() says. */
+static void test_socket_failure_ends_recv(void **state)
+{
+    (void)state;
+    hx_can *dev = open_dev(8, 0);
+    hx_can_frame f;
+
+    F.so_error = ENETDOWN;
+    assert_int_equal(hx_can_recv(dev, &f, NULL, HX_CAN_FOREVER), -ENETDOWN);
+    assert_int_equal(F.poll_calls, 0);
+    F.poll_extra = POLLHUP;
+    assert_int_equal(hx_can_recv(dev, &f, NULL, HX_CAN_FOREVER), -ENETDOWN);
+    F.poll_extra = POLLNVAL;
+    assert_int_equal(hx_can_recv(dev, &f, NULL, HX_CAN_FOREVER), -EBADF);
+    F.poll_extra = POLLERR; /* and no error pending */
+    assert_int_equal(hx_can_recv(dev, &f, NULL, HX_CAN_FOREVER), -EIO);
+    assert_int_equal(F.poll_calls, 3);
+    assert_int_equal(stats_of(dev).rx_errors, 4);
+}
+
 static void test_recv_timeout_sleeps_in_poll(void **state)
 {
     (void)state;
@@ -787,6 +896,9 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test_setup_teardown(test_rx_ctrunc_counted, setup, teardown),
     cmocka_unit_test_setup_teardown(test_error_frames_decoded, setup, teardown),
     cmocka_unit_test_setup_teardown(test_recv_timeout_sleeps_in_poll, setup, teardown),
+    cmocka_unit_test_setup_teardown(test_bus_off_refuses_until_restart, setup, teardown),
+    cmocka_unit_test_setup_teardown(test_socket_error_ends_the_wait, setup, teardown),
+    cmocka_unit_test_setup_teardown(test_socket_failure_ends_recv, setup, teardown),
 };
 
 HX_TEST_MAIN("can_socketcan_fake", tests)

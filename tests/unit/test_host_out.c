@@ -1,11 +1,13 @@
 /*
  * Output files that never leave their name half-written
  * (hexavis/drivers/host_out.h), in a scratch folder: a commit replaces the
- * old file (keeping its mode) and leaves nothing else, a discard leaves it
+ * old file (keeping its mode, and as root its owner) and leaves nothing
+ * else, and says when the directory could not be synced, a discard leaves it
  * byte for byte, a write that fails (a full disk, by the file-size limit:
- * EFBIG) is reported and replaces nothing, a device is written in place, a
- * name that cannot be written is refused at open, and a set is renamed
- * only when every member is complete.  Expected values are the bytes
+ * EFBIG) is reported and replaces nothing, a device or FIFO is written in
+ * place (and probed without creating anything), a name that cannot be
+ * written is refused at open, and a set is renamed only when every member
+ * is complete.  Expected values are the bytes
  * written here, the modes set here (0666 less a umask of 022 is 0644), the
  * errno values of the C library and their texts.
  */
@@ -15,12 +17,14 @@
 
 #include <dirent.h>
 #include <errno.h>
+#include <fcntl.h>
 #include <ftw.h>
 #include <signal.h>
 #include <stdio.h>
 #include <string.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
+#include <sys/sysmacros.h>
 #include <unistd.h>
 
 static char scratch[64];
@@ -304,6 +308,91 @@ static void names_that_cannot_be_written_are_refused_at_open(void **state)
     assert_int_equal(names_in(scratch, ""), 1); /* the probe is gone */
 }
 
+/* Root only: the owner and group of a replaced file can be given back by
+ * root alone, and with them the setgid bit is safe to copy. */
+static void commit_as_root_keeps_owner_group_and_setgid(void **state)
+{
+    (void)state;
+    static hx_host_out o;
+    if (geteuid() != 0)
+        skip();
+    put(at("shared.csv"), "old\n", 4);
+    assert_int_equal(chown(at("shared.csv"), 65534, 65534), 0);
+    assert_int_equal(chmod(at("shared.csv"), 02664), 0);
+    assert_int_equal(hx_host_out_open(&o, at("shared.csv"), NULL, msg, sizeof msg), 0);
+    assert_int_equal(hx_host_out_printf(&o, "new\n"), 0);
+    assert_int_equal(hx_host_out_commit(&o, msg, sizeof msg), 0);
+    struct stat st;
+    assert_int_equal(stat(at("shared.csv"), &st), 0);
+    assert_int_equal(st.st_uid, 65534);
+    assert_int_equal(st.st_gid, 65534);
+    assert_int_equal(st.st_mode & 07777, 02664);
+    assert_holds(at("shared.csv"), "new\n", 4);
+}
+
+/* The rename done, the directory's fsync cannot even start: no descriptor
+ * left (RLIMIT_NOFILE at the lowest free one). */
+static void commit_says_when_the_directory_cannot_be_synced(void **state)
+{
+    (void)state;
+    static hx_host_out o;
+    put(at("run.csv"), "old\n", 4);
+    assert_int_equal(hx_host_out_open(&o, at("run.csv"), NULL, msg, sizeof msg), 0);
+    assert_int_equal(hx_host_out_printf(&o, "new\n"), 0);
+    assert_int_equal(hx_host_out_close(&o, msg, sizeof msg), 0);
+    int lowest = open(scratch, O_RDONLY | O_DIRECTORY);
+    assert_true(lowest >= 0);
+    close(lowest);
+    struct rlimit old, none;
+    assert_int_equal(getrlimit(RLIMIT_NOFILE, &old), 0);
+    none = old;
+    none.rlim_cur = (rlim_t)lowest;
+    assert_int_equal(setrlimit(RLIMIT_NOFILE, &none), 0);
+    int rc = hx_host_out_commit(&o, msg, sizeof msg);
+    setrlimit(RLIMIT_NOFILE, &old);
+    assert_int_equal(rc, -EMFILE);
+    hx_assert_contains(msg, "run.csv: written and in place, but its directory could not be synced");
+    hx_assert_contains(msg, strerror(EMFILE));
+    assert_holds(at("run.csv"), "new\n", 4);
+    assert_string_equal(o.file, ""); /* nothing pending: the temporary is the file now */
+    hx_host_out_discard(&o);
+    assert_int_equal(names_in(scratch, ""), 1);
+    assert_holds(at("run.csv"), "new\n", 4);
+}
+
+/* Probing name leaves the scratch folder as it was: the folder's time set
+ * back first, since a temporary created and removed would leave no name
+ * but would move the time. */
+static void assert_probe_creates_nothing(const char *name)
+{
+    static const struct timespec then[2] = { { 1000000000, 0 }, { 1000000000, 0 } };
+    assert_int_equal(utimensat(AT_FDCWD, scratch, then, 0), 0);
+    assert_int_equal(hx_host_out_probe(name, msg, sizeof msg), 0);
+    struct stat st;
+    assert_int_equal(stat(scratch, &st), 0);
+    assert_int_equal(st.st_mtim.tv_sec, 1000000000);
+    assert_int_equal(st.st_mtim.tv_nsec, 0);
+    assert_int_equal(names_in(scratch, ""), 1);
+}
+
+static void probe_of_a_fifo_creates_nothing(void **state)
+{
+    (void)state;
+    assert_int_equal(mkfifo(at("fifo"), 0600), 0);
+    assert_probe_creates_nothing(at("fifo"));
+}
+
+/* A device node of the scratch folder's own (the numbers of /dev/null);
+ * mknod needs root. */
+static void probe_of_a_device_creates_nothing(void **state)
+{
+    (void)state;
+    if (geteuid() != 0)
+        skip();
+    assert_int_equal(mknod(at("null"), S_IFCHR | 0666, makedev(1, 3)), 0);
+    assert_probe_creates_nothing(at("null"));
+}
+
 /* ---- a set -------------------------------------------------------------- */
 
 static void set_commits_every_member(void **state)
@@ -383,6 +472,14 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test_setup_teardown(link_is_followed, scratch_make, scratch_remove),
     cmocka_unit_test_setup_teardown(names_that_cannot_be_written_are_refused_at_open,
                                     scratch_make, scratch_remove),
+    cmocka_unit_test_setup_teardown(commit_as_root_keeps_owner_group_and_setgid, scratch_make,
+                                    scratch_remove),
+    cmocka_unit_test_setup_teardown(commit_says_when_the_directory_cannot_be_synced,
+                                    scratch_make, scratch_remove),
+    cmocka_unit_test_setup_teardown(probe_of_a_fifo_creates_nothing, scratch_make,
+                                    scratch_remove),
+    cmocka_unit_test_setup_teardown(probe_of_a_device_creates_nothing, scratch_make,
+                                    scratch_remove),
     cmocka_unit_test_setup_teardown(set_commits_every_member, scratch_make, scratch_remove),
     cmocka_unit_test_setup_teardown(set_with_a_failed_write_replaces_none, scratch_make,
                                     scratch_remove),

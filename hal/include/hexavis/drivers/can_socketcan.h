@@ -49,6 +49,24 @@
  * hx_can_recv() and hx_can_flush(); when it is full hx_can_send() waits up
  * to its timeout and then returns -ENOBUFS.
  *
+ * Bus-off.  The bus state is what the last error frame read said, and error
+ * frames are read by hx_can_recv().  From a CAN_ERR_BUSOFF until a frame
+ * that says the controller is back (CAN_ERR_RESTARTED after the interface's
+ * restart-ms or `ip link set can0 type can restart`), hx_can_send() returns
+ * -ENETDOWN without queueing, and hx_can_flush() too while frames are
+ * queued: they stay queued, and hx_can_recv() keeps offering them to the
+ * kernel.  A program that only sends must keep calling hx_can_recv() to see
+ * the restart.
+ *
+ * Socket errors.  When the interface goes down CAN_RAW sets a pending error
+ * on the socket (ENETDOWN; ENODEV when it is removed), and poll() reports
+ * POLLERR until it is read.  A wait in hx_can_send(), hx_can_recv() or
+ * hx_can_flush() that wakes with POLLERR reads it (SO_ERROR) and returns
+ * it; POLLHUP returns -ENETDOWN, POLLNVAL -EBADF, and POLLERR with no error
+ * pending -EIO, so that no wait spins on a socket that stays ready.  These
+ * count in tx_errors (send, flush) or rx_errors (recv), like a failed write
+ * or read.
+ *
  * Open errors and what they mean, as hx_can_socketcan_strerror() words them:
  * -ENODEV no such interface or not a CAN one, -ENETDOWN the interface is
  * down, -EPERM / -EACCES not allowed, -EAFNOSUPPORT the kernel has no
@@ -86,7 +104,6 @@ typedef struct hx_can_socketcan {
     const struct hx_can_socketcan_sys *sys;
     int fd;
     int rcvbuf_bytes;
-    char ifname[HX_CAN_NAME_MAX + 1u];
     hx_can_txq txq;
     hx_can_txq_config txq_cfg;
     hx_can_txq_slot txq_slots[HX_CAN_SOCKETCAN_TXQ_MAX];
@@ -98,7 +115,6 @@ typedef struct hx_can_socketcan {
     uint64_t backoff_ns;
     uint64_t backoff_until_ns;
     int deferred_err;
-    bool kernel_timestamps;
 } hx_can_socketcan;
 
 /** @brief Fill cfg with the defaults. */

@@ -8,11 +8,16 @@
  * The temporary is `DIR/.NAME.part-XXXXXX` then an optional suffix (a
  * writer that picks the format from the extension wants ".png"), in the
  * directory of NAME with a link NAME followed, so that the rename replaces
- * the file the link names and is atomic.  It gets the mode that fopen()
- * would leave the file with: the permission bits of the file it replaces,
- * or 0666 less the umask for a new one.  A NAME that exists and is not a
- * regular file (/dev/null, /dev/full, a FIFO) is written directly: there
- * is nothing to rename.
+ * the file the link names and is atomic; the directory is synced after the
+ * rename, so that the new name survives a crash.  A new file gets 0666 less
+ * the umask, as from fopen().  A file replaced is a new file (inode): other
+ * hard links to the old one keep the old content, and extended attributes
+ * and ACLs are not carried over.  It gets the old file's owner and group
+ * and all its mode bits (setuid, setgid, sticky too) when the writer may
+ * give it them (root, or the old file's owner when in its group);
+ * otherwise it is the writer's, with the old permission bits (0777) only.
+ * A NAME that exists and is not a regular file (/dev/null, /dev/full, a
+ * FIFO) is written directly: there is nothing to rename.
  *
  * Use: hx_host_out_open(), then write to o->f (or let a writer that takes a
  * file name write o->file, leaving o->f unused), then hx_host_out_commit()
@@ -126,13 +131,19 @@ void hx_host_out_error(const hx_host_out *o, char *msg, size_t msg_size);
 int hx_host_out_close(hx_host_out *o, char *msg, size_t msg_size);
 
 /**
- * @brief Close o (hx_host_out_close()) if still open, then rename the
- *        temporary over the final name.  On failure nothing is renamed and
- *        the temporary is left: hx_host_out_discard() removes it.
- * @retval 0   o->path holds what was written (nothing to do for a direct
- *             or a not-opened o); nothing is pending any more
+ * @brief Close o (hx_host_out_close()) if still open, rename the
+ *        temporary over the final name, and fsync the directory so that the
+ *        rename is durable.  When the write or the rename fails nothing is
+ *        renamed and the temporary is left: hx_host_out_discard() removes it.
+ * @retval 0   o->path holds what was written, durably (nothing to do for a
+ *             direct or a not-opened o); nothing is pending any more
  * @retval <0  a write failed (as hx_host_out_close()) or the negative errno
- *             of the rename ("NAME: cannot rename FILE to it: REASON")
+ *             of the rename ("NAME: cannot rename FILE to it: REASON"), as
+ *             above; or the negative errno of opening, syncing or closing
+ *             the directory after the rename ("NAME: written and in place,
+ *             but its directory could not be synced, ..."): then o->path
+ *             does hold what was written, though a crash may still bring
+ *             the old file back, and nothing is pending (as after success)
  */
 int hx_host_out_commit(hx_host_out *o, char *msg, size_t msg_size);
 
@@ -146,9 +157,10 @@ void hx_host_out_discard(hx_host_out *o);
  *        renamed, in order.  Members not opened are skipped.
  * @retval 0   every member committed
  * @retval <0  a write failed (nothing renamed; msg ends "no file of the set
- *             was replaced"), or a rename failed: then the
+ *             was replaced"), or a member's commit failed: then the
  *             members before it are already in place, which msg says ("the
- *             K files before it in the set of M were already replaced").
+ *             K files before it in the set of M were already replaced"), and
+ *             so is that member when only its directory sync failed.
  *             The members not committed are pending:
  *             hx_host_out_discard_set() removes them.
  */
@@ -158,9 +170,11 @@ int hx_host_out_commit_set(hx_host_out *set, int n, char *msg, size_t msg_size);
 void hx_host_out_discard_set(hx_host_out *set, int n);
 
 /**
- * @brief Whether a file can be created beside name (resolved as by
- *        hx_host_out_resolve()): a temporary is created there and removed.
- *        For an output that another writer creates later (a video).
+ * @brief Whether name can be written as hx_host_out_open() would: a
+ *        temporary is created beside it (resolved as by
+ *        hx_host_out_resolve()) and removed, or, when name is direct (a
+ *        device, a FIFO), only its write access is checked and nothing is
+ *        created.  For an output that another writer creates later (a video).
  * @retval 0   it can
  * @retval <0  as hx_host_out_open(), with msg
  */

@@ -200,9 +200,13 @@ static inline int hx_can_close(hx_can *dev)
  * @retval -EBADF the device is not open
  * @retval -ENOBUFS no room for the frame within timeout_us (counted in
  *         tx_rejected); the frame was not queued
- * @retval -ENETDOWN the interface is down or the controller is bus-off
+ * @retval -ENETDOWN the interface is down, or the controller is bus-off by
+ *         the state the driver last read (hx_can_get_state()); the frame
+ *         was not queued
  * @retval -ENOSYS the driver has no send op
- * @retval other a negative errno of a failed write (counted in tx_errors);
+ * @retval other a negative errno of a failed write, or of a socket found
+ *         failed while waiting for room (counted in tx_errors; a fault
+ *         injected into the virtual bus counts in tx_rejected instead);
  *         the frame was not queued.  A write error on a frame queued earlier
  *         discards that frame (tx_dropped) and is returned by the next
  *         hx_can_send() or hx_can_flush(), which then does nothing else.
@@ -234,7 +238,8 @@ static inline int hx_can_send(hx_can *dev, const hx_can_frame *frame, int64_t ti
  * @retval -EAGAIN no data frame arrived within timeout_us
  * @retval -ENETDOWN the interface went down
  * @retval -ENOSYS the driver has no recv op
- * @retval other a negative errno of a failed read (counted in rx_errors)
+ * @retval other a negative errno of a failed read, or of a socket found
+ *         failed while waiting (counted in rx_errors)
  */
 static inline int hx_can_recv(hx_can *dev, hx_can_frame *frame, hx_can_rx_meta *meta,
                               int64_t timeout_us)
@@ -255,8 +260,10 @@ static inline int hx_can_recv(hx_can *dev, hx_can_frame *frame, hx_can_rx_meta *
  * @retval -EINVAL dev is NULL
  * @retval -EBADF the device is not open
  * @retval -ETIMEDOUT frames are still queued after timeout_us
+ * @retval -ENETDOWN frames are queued and the controller is bus-off by the
+ *         state the driver last read (hx_can_get_state()); they stay queued
  * @retval -ENOSYS the driver has no TX queue
- * @retval other a write error, as for hx_can_send()
+ * @retval other a write or socket error, as for hx_can_send()
  */
 static inline int hx_can_flush(hx_can *dev, int64_t timeout_us)
 {
@@ -278,6 +285,8 @@ static inline int hx_can_flush(hx_can *dev, int64_t timeout_us)
  * @retval -EBADF the device is not open
  * @retval -ENOSPC more filters than the driver can hold
  * @retval -ENOSYS the driver cannot filter
+ * @retval other a negative errno from the driver's system (SocketCAN: of
+ *         setsockopt(), such as -ENOMEM)
  */
 static inline int hx_can_set_filters(hx_can *dev, const hx_can_filter *filters, size_t count)
 {
@@ -289,7 +298,10 @@ static inline int hx_can_set_filters(hx_can *dev, const hx_can_filter *filters, 
 }
 
 /**
- * @brief The bus state and error counters as last reported by the controller.
+ * @brief The bus state and error counters as the driver last read them from
+ *        the bus.  A driver that learns them from error frames (SocketCAN)
+ *        reads those in hx_can_recv(), so the state is only as recent as the
+ *        last receive: a restart after bus-off shows only once it is read.
  * @param dev the device
  * @param[out] state the bus state
  * @param[out] counters the error counters; may be NULL
