@@ -1,19 +1,28 @@
 # hexavis: the one entry point.  Source lists live in */sources.mk; this file
-# only holds the rules.  Every product goes under $(O)/$(VARIANT)/ so several
-# builds (gcc, clang, sanitizers, Cortex-M4F) can sit side by side.
+# only holds the rules.  Every build product goes under $(O)/$(VARIANT)/ so
+# several builds (gcc, clang, sanitizers, Cortex-M4F) can sit side by side.
 #
 #   make            build everything for the host (VARIANT=release)
-#   make test       install missing Debian packages, then build and run every
-#                   test in the release, sanitizer and clang builds
+#   make test       tools/setup-deps (missing Debian packages, the PyPI peers
+#                   in $(HX_VENV), the stereo pairs in $(HX_STEREO_DATA)); the
+#                   unit tests in the release, sanitizer and clang builds;
+#                   then, on the release build only, the install test, the
+#                   vision and hexa-ctl command-line checks, the DBC's
+#                   freshness and the integration tests on vcan0
 #   make bench      build and run the benchmarks (release build)
 #   make cross      build lib/ for a Cortex-M4F and print code size and stack use
 #   make install    PREFIX=/usr/local DESTDIR= : static library, headers, .pc
-#   make clean
+#   make clean      remove the build products; the caches stay: $(HX_VENV),
+#                   $(HX_STEREO_DATA) and tools/vcan-vm's build/vcan-vm
 
 O       ?= build
 VARIANT ?= release
 PREFIX  ?= /usr/local
 B       := $(O)/$(VARIANT)
+# What tools/setup-deps provides for the tests, kept by `make clean`.
+HX_VENV        ?= $(O)/venv
+HX_STEREO_DATA ?= $(O)/stereo-data
+export HX_VENV HX_STEREO_DATA
 
 # The project's archives, named before the source lists so that those can
 # refer to them (NAME_LIBS := $(VISION_A)).
@@ -52,8 +61,9 @@ opt.san     := -O1 -g -fno-omit-frame-pointer \
                -fsanitize=address,undefined -fno-sanitize-recover=all
 opt.cross   := -O2 -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard \
                -ffunction-sections -fdata-sections -fstack-usage -fcallgraph-info=su
-ifeq ($(opt.$(VARIANT)),)
-$(error unknown VARIANT '$(VARIANT)': use release, san, clang or cross)
+VARIANTS := release san clang cross
+ifeq ($(filter $(VARIANT),$(VARIANTS)),)
+$(error unknown VARIANT '$(VARIANT)': use one of $(VARIANTS))
 endif
 OPT := $(opt.$(VARIANT))
 
@@ -179,8 +189,8 @@ $(foreach t,$(UNIT_TESTS),$(eval $(B)/tests/unit/test_$(t): $(patsubst %.c,$(B)/
 $(B)/tests/bench/bench_%: $(B)/tests/bench/bench_%.o $(SUPPORT_OBJS) $(LIB_A)
 	$(CC) $(OPT) $^ $(LDLIBS) -o $@
 
-# `check` runs this variant's tests; `test` runs every variant after making
-# sure the Debian packages are there.
+# `check` runs this variant's unit tests; `test` (see the top) runs them in
+# three variants and everything else on the release build.
 check: all
 	tools/run-unit-tests $(UNIT_BINS)
 
@@ -204,7 +214,7 @@ integration: programs
 	tests/integration/run $(B)
 
 deps:
-	tools/setup-deps --python
+	tools/setup-deps --python --stereo-data
 
 bench:
 	$(MAKE) VARIANT=release benches
@@ -232,7 +242,10 @@ install: lib
 	install -m 644 lib/include/hexavis/*.h $(DESTDIR)$(PREFIX)/include/hexavis/
 	sed -e 's|@PREFIX@|$(PREFIX)|' tools/hexavis.pc.in > $(DESTDIR)$(PREFIX)/lib/pkgconfig/hexavis.pc
 
+# Only what the rules here make: $(O) also holds the caches (the venv, the
+# stereo pairs; with the default O, tools/vcan-vm's too) and may be a shared
+# folder such as /tmp.
 clean:
-	rm -rf $(O)
+	rm -rf $(VARIANTS:%=$(O)/%) $(O)/hexavis-drives.dbc
 
 -include $(VISION_OBJS:.o=.d) $(SIM_OBJS:.o=.d) $(PROGRAM_OBJS:.o=.d) $(LIB_OBJS:.o=.d) $(DRV_OBJS:.o=.d) $(SUPPORT_OBJS:.o=.d) $(UNIT_BINS:%=%.d) $(BENCH_BINS:%=%.d)

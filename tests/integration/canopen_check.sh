@@ -16,7 +16,7 @@ set -uo pipefail
 cd "$(dirname "$0")/../.."
 B=${1:?usage: tests/integration/canopen_check.sh BUILD_DIR [IFACE]}
 IFACE=${2:-vcan0}
-PY=build/venv/bin/python3
+PY=${HX_VENV:-build/venv}/bin/python3
 EDS=sim/hexavis-drive.eds
 NODE=5 OTHER=6 UNSERVED=9
 passed=0 failed=0

@@ -764,10 +764,33 @@ static void check_reset_restores(void)
           (unsigned long)e->u32, sdo_describe(&sdo, &r, rc));
 }
 
+static void usage(FILE *to)
+{
+    fputs("usage: co_master_check IFACE NODE OTHER_NODE UNSERVED_NODE EXPECT...\n"
+          "The hexavis CANopen master against tests/integration/canopen_peer.py serving\n"
+          "NODE and OTHER_NODE on IFACE; UNSERVED_NODE is served by nobody.  EXPECT is\n"
+          "an EDS value, \"u32:1000:00=0x00020192\" or \"str:1008:00=TEXT\"; needed are\n"
+          "1000:00, 1018:01..04, 1008:00 and 1017:00 (tests/integration/canopen_check.sh\n"
+          "passes them).  Last line \"canopen: N passed, M failed\"; status 1 on a\n"
+          "failure, 2 on a usage error.\n",
+          to);
+}
+
 int main(int argc, char **argv)
 {
+    /* Neither interface names, node numbers nor expectations start with '-'. */
+    for (int i = 1; i < argc; i++) {
+        if (strcmp(argv[i], "-h") == 0 || strcmp(argv[i], "--help") == 0) {
+            usage(stdout);
+            return 0;
+        }
+        if (argv[i][0] == '-') {
+            fprintf(stderr, "co_master_check: unknown option '%s' (see --help)\n", argv[i]);
+            return 2;
+        }
+    }
     if (argc < 5) {
-        fprintf(stderr, "usage: co_master_check IFACE NODE OTHER_NODE UNSERVED_NODE EXPECT...\n");
+        usage(stderr);
         return 2;
     }
     ifname = argv[1];

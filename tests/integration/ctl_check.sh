@@ -35,6 +35,7 @@ B=${1:?usage: tests/integration/ctl_check.sh BUILD_DIR [IFACE]}
 IFACE=${2:-${VCAN_IFACE:-vcan0}}
 SIM=$B/sim/hexa-sim
 CTL=$B/apps/hexa-ctl
+PY=${HX_VENV:-build/venv}/bin/python3
 TOL_DEG=0.1
 . tests/support/candump.sh
 passed=0 failed=0
@@ -107,7 +108,7 @@ if start_sim; then
     candump_stop
     stop_sim
     # the recorded trace, decoded with the DBC by cantools, against the CSV
-    res=$(build/venv/bin/python3 tests/integration/trace_vs_log.py tools/can/hexavis-drives.dbc \
+    res=$("$PY" tests/integration/trace_vs_log.py tools/can/hexavis-drives.dbc \
           "$TMP/p2p.log" "$TMP/p2p.csv" 0.32 2>&1)
     printf '%s\n' "$res"
     passed=$((passed + $(grep -c '^PASS' <<<"$res"))); failed=$((failed + $(grep -c '^FAIL' <<<"$res")))

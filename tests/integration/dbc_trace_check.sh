@@ -30,7 +30,7 @@ while [ $# -gt 0 ]; do
         *) IFACE=$1; shift ;;
     esac
 done
-PY=build/venv/bin/python3
+PY=${HX_VENV:-build/venv}/bin/python3
 DBC=tools/can/hexavis-drives.dbc
 COMMITTED=tests/integration/data/drives-trace.log
 passed=0 failed=0

@@ -18,7 +18,7 @@ cd "$(dirname "$0")/../.."
 B=${1:-build/release}
 IF=${VCAN_IFACE:-vcan0}
 HXCO=$B/tools/hx-co
-PY=build/venv/bin/python
+PY=${HX_VENV:-build/venv}/bin/python3
 EDS=sim/hexavis-drive.eds
 DBC=tools/can/hexavis-drives.dbc
 NODE=5

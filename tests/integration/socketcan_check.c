@@ -319,8 +319,31 @@ static void check_open_errors(const char *down_ifname)
     hx_can_close(&x.dev);
 }
 
+static void usage(FILE *to)
+{
+    fputs("usage: socketcan_check [IFACE [DOWN_IF]]\n"
+          "The SocketCAN driver against the otherwise idle CAN interface IFACE\n"
+          "(default vcan0); DOWN_IF names an interface that exists but is down,\n"
+          "whose opening must fail with ENETDOWN.  Last line \"socketcan: N passed,\n"
+          "M failed\"; status 1 on a failure, 2 on a usage error.\n",
+          to);
+}
+
 int main(int argc, char **argv)
 {
+    /* Anything starting with '-' is an option, so that a mistyped one is not
+     * taken for an interface name. */
+    for (int i = 1; i < argc; i++) {
+        if (strcmp(argv[i], "-h") == 0 || strcmp(argv[i], "--help") == 0) {
+            usage(stdout);
+            return 0;
+        }
+        if (argv[i][0] == '-' || i > 2) {
+            fprintf(stderr, "socketcan_check: %s '%s' (see --help)\n",
+                    argv[i][0] == '-' ? "unknown option" : "unexpected argument", argv[i]);
+            return 2;
+        }
+    }
     ifname = argc > 1 ? argv[1] : "vcan0";
     check_open_errors(argc > 2 ? argv[2] : NULL);
     if (open_dev(&sa, 0) != 0 || open_dev(&sb, 0) != 0) {

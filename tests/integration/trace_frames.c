@@ -21,6 +21,7 @@
 #include "hexavis/status.h"
 
 #include <stdio.h>
+#include <string.h>
 
 #define DRIVES 6
 
@@ -79,6 +80,17 @@ static void emcy(uint8_t id, uint16_t code, uint8_t reg, const uint8_t *vendor)
     put(hx_emcy_encode(id, code, reg, vendor, &f), &f);
 }
 
+static void usage(FILE *to)
+{
+    fputs("usage: trace_frames [IFACE]\n"
+          "Sends a fixed sequence of drive-bus frames (NMT, heartbeats, SYNC, the\n"
+          "PDOs of drives 1..6, EMCYs), each encoded by lib/, on IFACE (default\n"
+          "vcan0), for tests/integration/dbc_trace_check.sh to decode with the DBC.\n"
+          "Prints \"trace_frames: N frames sent\"; status 1 on an error, 2 on a\n"
+          "usage error.\n",
+          to);
+}
+
 int main(int argc, char **argv)
 {
     /* Per drive 1..6: controlword, target torque (per mille); target
@@ -96,6 +108,19 @@ int main(int argc, char **argv)
     };
     static const uint8_t vendor[HX_EMCY_VENDOR_BYTES] = { 1, 2, 3, 4, 5 };
 
+    /* Anything starting with '-' is an option, so that a mistyped one is not
+     * taken for an interface name. */
+    for (int i = 1; i < argc; i++) {
+        if (strcmp(argv[i], "-h") == 0 || strcmp(argv[i], "--help") == 0) {
+            usage(stdout);
+            return 0;
+        }
+        if (argv[i][0] == '-' || i > 1) {
+            fprintf(stderr, "trace_frames: %s '%s' (see --help)\n",
+                    argv[i][0] == '-' ? "unknown option" : "unexpected argument", argv[i]);
+            return 2;
+        }
+    }
     ifname = argc > 1 ? argv[1] : "vcan0";
     hx_can_socketcan_init(&sc, NULL);
     int err = hx_can_open(&sc.dev, ifname);
