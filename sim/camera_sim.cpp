@@ -162,22 +162,6 @@ int hx_camsim_calibrated(const hx_render_stereo *rig, const hx_camsim_error_conf
     return rc;
 }
 
-int hx_camsim_robot_from_rect(const hx_render_stereo *rig, const hx_camsim_calib *calib,
-                              hx_xform *out)
-{
-    if (rig == nullptr || calib == nullptr || out == nullptr)
-        return HX_EINVAL;
-    // p_rect = R1 p_left, p_O = R_o_left p_left + t_left
-    const cv::Mat R = mat(rig->cam[HX_RENDER_LEFT].R_o_cam, 3, 3) * mat(calib->Rr[0], 3, 3).t();
-    for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++)
-            out->R.m[i][j] = static_cast<float>(R.at<double>(i, j));
-    out->t = hx_vec3_make(static_cast<float>(rig->cam[HX_RENDER_LEFT].t_o_cam_mm[0]),
-                          static_cast<float>(rig->cam[HX_RENDER_LEFT].t_o_cam_mm[1]),
-                          static_cast<float>(rig->cam[HX_RENDER_LEFT].t_o_cam_mm[2]));
-    return HX_OK;
-}
-
 int hx_camsim_cv_project(const hx_render_camera *cam, int distort, const double *p_o_mm,
                          size_t n, double *uv_px)
 {

@@ -18,8 +18,6 @@
 
 #include "render.h"
 
-#include "hexavis/vec.h"
-
 #include <stddef.h>
 #include <stdint.h>
 
@@ -80,15 +78,6 @@ int hx_camsim_true_calib(const hx_render_stereo *rig, hx_camsim_calib *out);
  */
 int hx_camsim_calibrated(const hx_render_stereo *rig, const hx_camsim_error_config *err,
                          hx_camsim_calib *out, hx_camsim_error *applied);
-
-/**
- * @brief The true left-rectified-camera -> {O} transform of a rig
- *        (p_O = R p_rect + t, mm): what hx_pose_config.robot_from_cam must be
- *        for measurements in the frame of the rectified rig of `calib`.
- * @retval HX_OK, HX_EINVAL
- */
-int hx_camsim_robot_from_rect(const hx_render_stereo *rig, const hx_camsim_calib *calib,
-                              hx_xform *out);
 
 /**
  * @brief cv::projectPoints for points of {O} seen by one camera (a peer of

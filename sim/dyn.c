@@ -16,7 +16,6 @@
 #define NA HX_DYN_ARMS
 #define TWO_PI 6.28318530717958647692f
 #define ARCMIN_RAD (TWO_PI / 360.0f / 60.0f)
-#define MAX_SUBSTEPS 1000000.0f
 /* an arm this close to an end stop and pushed into it counts as resting on it */
 #define STOP_TOL_RAD 1e-3f
 /* The closed chain locks (see dyn.h) where a substep would take it past
@@ -373,15 +372,32 @@ static bool plate_torques(hx_dyn *d, const float tau_arm[NA], float tau_p[NA])
     return true;
 }
 
+/* A motor angle in encoder counts, not yet rounded. */
+static double counts_of(const hx_dyn_config *c, double motor_rad)
+{
+    return motor_rad * (double)c->encoder_counts_per_rev / (2.0 * 3.14159265358979323846);
+}
+
+/* Rounded counts into the int32 of 0x6064 and 0x607D. */
+static int32_t saturate_counts(double counts)
+{
+    if (counts > (double)INT32_MAX)
+        return INT32_MAX;
+    if (counts < (double)INT32_MIN)
+        return INT32_MIN;
+    return (int32_t)counts;
+}
+
 static int32_t encoder_of(const hx_dyn *d, float motor_rad)
 {
-    double c = floor((double)motor_rad * (double)d->cfg.encoder_counts_per_rev /
-                     (2.0 * 3.14159265358979323846));
-    if (c > (double)INT32_MAX)
-        return INT32_MAX;
-    if (c < (double)INT32_MIN)
-        return INT32_MIN;
-    return (int32_t)c;
+    return saturate_counts(floor(counts_of(&d->cfg, (double)motor_rad)));
+}
+
+void hx_dyn_position_limits(const hx_dyn_config *cfg, int arm, int32_t *min, int32_t *max)
+{
+    const double n = (double)cfg->gear_ratio;
+    *min = saturate_counts(floor(counts_of(cfg, (double)cfg->geometry.theta_min_rad[arm] * n)));
+    *max = saturate_counts(ceil(counts_of(cfg, (double)cfg->geometry.theta_max_rad[arm] * n)));
 }
 
 static void read_bodies(hx_dyn *d)
@@ -596,6 +612,13 @@ int hx_dyn_set_torque(hx_dyn *dyn, const float motor_torque_nm[HX_DYN_ARMS])
     return HX_OK;
 }
 
+float hx_dyn_substeps(const hx_dyn_config *cfg, float dt_s)
+{
+    /* the nudge keeps a step of exactly k substeps at k despite rounding */
+    float steps = ceilf(dt_s / cfg->max_substep_s * (1.0f - 1e-6f));
+    return steps < 1.0f ? 1.0f : steps;
+}
+
 int hx_dyn_step(hx_dyn *dyn, float dt_s)
 {
     if (dyn == NULL)
@@ -604,10 +627,10 @@ int hx_dyn_step(hx_dyn *dyn, float dt_s)
         return HX_ENONFINITE;
     if (dt_s <= 0.0f)
         return HX_EINVAL;
-    float steps = ceilf(dt_s / dyn->cfg.max_substep_s * (1.0f - 1e-6f));
-    if (steps > MAX_SUBSTEPS)
+    float steps = hx_dyn_substeps(&dyn->cfg, dt_s);
+    if (steps > (float)HX_DYN_MAX_SUBSTEPS)
         return HX_EINVAL;
-    int n = steps < 1.0f ? 1 : (int)steps;
+    int n = (int)steps;
     float h = dt_s / (float)n;
     dyn->st.plate_ok = true;
     for (int k = 0; k < n; k++)

@@ -280,10 +280,21 @@ int hx_dyn_reset(hx_dyn *dyn, const float theta_rad[HX_DYN_ARMS],
  */
 int hx_dyn_set_torque(hx_dyn *dyn, const float motor_torque_nm[HX_DYN_ARMS]);
 
+/** The most substeps one hx_dyn_step() takes. */
+#define HX_DYN_MAX_SUBSTEPS 1000000
+
+/**
+ * @brief The substeps hx_dyn_step(dt_s) would take with cfg:
+ *        ceil(dt_s / max_substep_s), at least 1 (a float: it may be beyond
+ *        any int, or infinite); for dt_s > 0 and a valid cfg.
+ */
+float hx_dyn_substeps(const hx_dyn_config *cfg, float dt_s);
+
 /**
  * @brief Advance by dt_s in ceil(dt_s / max_substep_s) equal substeps.
  * @retval HX_OK         advanced (see hx_dyn_state::plate_ok for the plate)
- * @retval HX_EINVAL     dyn is NULL, dt_s <= 0, or more than 10^6 substeps
+ * @retval HX_EINVAL     dyn is NULL, dt_s <= 0, or more than
+ *                       HX_DYN_MAX_SUBSTEPS substeps
  * @retval HX_ENONFINITE dt_s is NaN or infinite, or the state blew up
  *                       (which a valid configuration does not do)
  */
@@ -291,6 +302,17 @@ int hx_dyn_step(hx_dyn *dyn, float dt_s);
 
 /** @brief The six motor encoder positions, counts (see the model). */
 void hx_dyn_encoder_counts(const hx_dyn *dyn, int32_t counts[HX_DYN_ARMS]);
+
+/**
+ * @brief Arm arm's joint limits (geometry theta_min_rad, theta_max_rad) as
+ *        motor encoder counts, for a drive's software position limits
+ *        (0x607D): the encoder's conversion of φ = N θ, rounded outward
+ *        (min down, max up) so that no count of an angle within the joint
+ *        limits is clamped, whether the encoder (floor) or a master
+ *        (rounding to nearest) converts it; saturated to int32.
+ * @param arm 0..HX_DYN_ARMS-1
+ */
+void hx_dyn_position_limits(const hx_dyn_config *cfg, int arm, int32_t *min, int32_t *max);
 
 /** @brief The six true arm angles θ_i, rad. */
 void hx_dyn_arm_angles(const hx_dyn *dyn, float theta_rad[HX_DYN_ARMS]);

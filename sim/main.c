@@ -5,8 +5,10 @@
  * `hexa-sim --help` and sim/hexa-sim.ini document the options.
  */
 #include "dyn.h"
+#include "node_fault.h"
 #include "sim_config.h"
 #include "truth.h"
+#include "truth_csv.h"
 
 #include "hexavis/co_common.h"
 #include "hexavis/co_drive.h"
@@ -26,8 +28,6 @@
 #include <unistd.h>
 
 #define PROG "hexa-sim"
-#define DEFAULT_EMCY_CODE 0x2310u       /* continuous over-current */
-#define DEFAULT_SDO_ABORT 0x08000000u   /* general error */
 #define LOCKSTEP_POLL_US 20000          /* bounds the reaction to a signal */
 
 static volatile sig_atomic_t g_stop, g_usr1, g_usr2;
@@ -47,6 +47,10 @@ typedef struct sim_node {
     int id;
     bool silent, no_heartbeat, sdo_abort;
     uint32_t abort_code;
+    /* sdo-abort: the request the drive's SDO server would have taken, held
+     * for the abort until process() has applied the NMT commands before it */
+    hx_can_frame sdo_req;
+    bool sdo_pending;
 } sim_node;
 
 typedef struct sim {
@@ -59,15 +63,14 @@ typedef struct sim {
     const hx_clock *clk;
     hx_truth_writer truth;
     bool truth_open;
-    FILE *csv;            /* the truth CSV (--truth-csv), written as csv_tmp */
-    char csv_tmp[HX_SIM_PATH_MAX + 8];
+    hx_truth_csv csv;     /* --truth-csv; csv.f NULL: none */
     uint64_t steps;
     uint64_t sim_ns;      /* simulated time: steps x step */
     uint64_t t0_mono_ns;
     uint64_t tx_dropped, overruns, syncs;
 } sim;
 
-static sim S; /* about 60 KiB: not on the stack */
+static sim S; /* over 1 MiB with the CSV's buffer: not on the stack */
 
 static void usage(FILE *out)
 {
@@ -87,28 +90,32 @@ static void usage(FILE *out)
             "                          the monotonic clock; lockstep: steps_per_sync\n"
             "                          physics steps per SYNC received, time stands still\n"
             "                          between SYNCs\n"
-            "      --step-us US        physics step, microseconds, 1..1000000 (default 1000)\n"
+            "      --step-us US        physics step, microseconds, 1..1000000 (default 1000),\n"
+            "                          at most 10^6 substeps of [dynamics] max_substep_s\n"
             "      --steps-per-sync N  lockstep: physics steps per SYNC, 1..100000\n"
             "                          (default 1)\n"
             "      --seed N            seed of the dynamics' random parts,\n"
             "                          0..18446744073709551615 (default 1)\n"
             "      --rated-torque-nm T motor torque of 1000 per mille in 0x6071/0x6077,\n"
             "                          > 0 (default 0.32 N m)\n"
-            "      --truth NAME        shared-memory name of the ground truth\n"
-            "                          (default " HX_TRUTH_DEFAULT_NAME ")\n"
+            "      --truth NAME        shared-memory name of the ground truth, '/' and a\n"
+            "                          name without '/' (default " HX_TRUTH_DEFAULT_NAME ")\n"
             "      --truth-every N     publish every N-th physics step, 1..4294967295\n"
             "                          (default 1)\n"
             "      --no-truth          do not publish the ground truth\n"
             "      --truth-csv FILE    also write the truth as CSV, one row per SYNC\n"
-            "                          received (see below; default none)\n"
+            "                          received (see below; not a directory; default none)\n"
             "      --fault SPEC        inject a fault, repeatable:\n"
             "                          NODE:KIND[@WHEN][:CODE]\n"
             "                          KIND emcy (CiA 402 fault, EMCY CODE, default\n"
-            "                          0x2310), no-heartbeat, sdo-abort (every SDO request\n"
-            "                          aborted with CODE, default 0x08000000), silent;\n"
+            "                          0x2310), no-heartbeat (heartbeats stop, a boot-up\n"
+            "                          still goes), sdo-abort (every SDO request aborted\n"
+            "                          with CODE, default 0x08000000, while SDO is\n"
+            "                          allowed), silent;\n"
             "                          WHEN a simulated time in ms, 0..18446744073709\n"
             "                          (default 0), usr1 or usr2 (on that signal);\n"
-            "                          NODE 1..127, CODE 0..0xFFFF for emcy\n"
+            "                          NODE 1..127, CODE 0x1..0xFFFF for emcy,\n"
+            "                          0x1..0xFFFFFFFF for sdo-abort\n"
             "      --die-after-ms MS   SIGKILL itself at this simulated time,\n"
             "                          0..18446744073709 (default 0: never)\n"
             "  -v, --verbose           log faults, overruns and counters on stderr\n"
@@ -142,23 +149,28 @@ static void usage(FILE *out)
             "floor(motor_deg / 360 x encoder_counts_per_rev x gear_ratio)); pose_valid 0\n"
             "when forward kinematics failed in the last step.  Written as FILE.part,\n"
             "renamed to FILE when the simulator stops (SIGTERM/SIGINT or an error; not\n"
-            "after --die-after-ms, which leaves FILE.part).\n"
+            "after --die-after-ms, which leaves FILE.part; nor when the rename fails,\n"
+            "which leaves FILE.part and says so).\n"
             "\n"
             "Once the bus is open and the boot-ups are sent, one line goes to stdout:\n"
             "  " PROG ": ready, nodes 1,2,3,4,5,6 on vcan0, lockstep\n"
             "SIGTERM/SIGINT stop it (status 0); SIGUSR1/SIGUSR2 trigger the faults\n"
             "configured for them.  Exit status: 0 stopped, 1 runtime error (a truth CSV\n"
-            "write failing too), 2 bad configuration or usage (a truth CSV that cannot\n"
-            "be created too).\n");
+            "write or rename failing too), 2 bad configuration or usage (a truth CSV\n"
+            "that is a directory or cannot be created too).\n");
 }
 
+/* The long options' values are none of the short options' characters, so
+ * that after an error optopt tells a short option (its character) from a
+ * long one (0 or its value; its text is then argv[optind - 1]). */
 enum {
-    OPT_NODES = 256, OPT_MODE, OPT_STEP, OPT_SPS, OPT_SEED, OPT_RATED, OPT_TRUTH,
-    OPT_TRUTH_EVERY, OPT_NO_TRUTH, OPT_TRUTH_CSV, OPT_FAULT, OPT_DIE
+    OPT_CONFIG = 256, OPT_IFACE, OPT_VERBOSE, OPT_HELP, OPT_NODES, OPT_MODE, OPT_STEP, OPT_SPS,
+    OPT_SEED, OPT_RATED, OPT_TRUTH, OPT_TRUTH_EVERY, OPT_NO_TRUTH, OPT_TRUTH_CSV, OPT_FAULT,
+    OPT_DIE
 };
 static const struct option long_opts[] = {
-    {"config", required_argument, NULL, 'c'},
-    {"iface", required_argument, NULL, 'i'},
+    {"config", required_argument, NULL, OPT_CONFIG},
+    {"iface", required_argument, NULL, OPT_IFACE},
     {"nodes", required_argument, NULL, OPT_NODES},
     {"mode", required_argument, NULL, OPT_MODE},
     {"step-us", required_argument, NULL, OPT_STEP},
@@ -171,10 +183,24 @@ static const struct option long_opts[] = {
     {"truth-csv", required_argument, NULL, OPT_TRUTH_CSV},
     {"fault", required_argument, NULL, OPT_FAULT},
     {"die-after-ms", required_argument, NULL, OPT_DIE},
-    {"verbose", no_argument, NULL, 'v'},
-    {"help", no_argument, NULL, 'h'},
+    {"verbose", no_argument, NULL, OPT_VERBOSE},
+    {"help", no_argument, NULL, OPT_HELP},
     {NULL, 0, NULL, 0},
 };
+
+/* The next option, a long one with a short form as the short one; ':' for
+ * a missing value (the leading ':'). */
+static int next_option(int argc, char **argv)
+{
+    int o = getopt_long(argc, argv, ":c:i:vh", long_opts, NULL);
+    switch (o) {
+    case OPT_CONFIG: return 'c';
+    case OPT_IFACE: return 'i';
+    case OPT_VERBOSE: return 'v';
+    case OPT_HELP: return 'h';
+    default: return o;
+    }
+}
 
 static int bad_usage(const char *fmt, const char *arg)
 {
@@ -184,6 +210,19 @@ static int bad_usage(const char *fmt, const char *arg)
     return 2;
 }
 
+/* next_option() returned o, '?' or ':', for the option at fault. */
+static int bad_option(int o, char **argv)
+{
+    char short_opt[3] = {'-', (char)optopt, '\0'};
+    const char *text = optopt > 0 && optopt < OPT_CONFIG ? short_opt : argv[optind - 1];
+    if (o == ':')
+        return bad_usage("option '%s' needs a value", text);
+    if (optopt >= OPT_CONFIG)
+        return bad_usage("option '%s' takes no value", text);
+    return bad_usage(optopt == 0 ? "unknown or ambiguous option '%s'" : "unknown option '%s'",
+                     text);
+}
+
 /* Options: the config file first (wherever -c stands), then the rest. */
 static int configure(hx_sim_config *c, int argc, char **argv)
 {
@@ -191,14 +230,14 @@ static int configure(hx_sim_config *c, int argc, char **argv)
     const char *file = NULL;
     int o;
     opterr = 0;
-    while ((o = getopt_long(argc, argv, "c:i:vh", long_opts, NULL)) != -1) {
+    while ((o = next_option(argc, argv)) != -1) {
         if (o == 'c')
             file = optarg;
         else if (o == 'h') {
             usage(stdout);
             exit(0);
-        } else if (o == '?')
-            return bad_usage("unknown option or missing argument in '%s'", argv[optind - 1]);
+        } else if (o == '?' || o == ':')
+            return bad_option(o, argv);
     }
     if (optind < argc)
         return bad_usage("unexpected argument '%s'", argv[optind]);
@@ -219,7 +258,7 @@ static int configure(hx_sim_config *c, int argc, char **argv)
         }
     }
     optind = 0;
-    while ((o = getopt_long(argc, argv, "c:i:vh", long_opts, NULL)) != -1) {
+    while ((o = next_option(argc, argv)) != -1) {
         /* an option with a value: its setting, as the INI key defines it */
         const char *setting = NULL;
         switch (o) {
@@ -267,20 +306,6 @@ static void send_frame(sim *s, const hx_can_frame *f)
         s->tx_dropped++;
 }
 
-static void sdo_abort_reply(sim *s, const sim_node *n, const hx_can_frame *req)
-{
-    if (req->dlc < 4 || (req->data[0] & 0xE0u) == 0x80u) /* an abort needs no answer */
-        return;
-    hx_can_frame f;
-    hx_co_frame_init(&f, HX_CO_FC_SDO_S2C + (uint32_t)n->id, 8);
-    f.data[0] = 0x80;
-    f.data[1] = req->data[1];
-    f.data[2] = req->data[2];
-    f.data[3] = req->data[3];
-    hx_co_put_u32(&f.data[4], n->abort_code);
-    send_frame(s, &f);
-}
-
 static bool is_sync(const sim *s, const hx_can_frame *f)
 {
     return hx_co_frame_is_sff_data(f) && f->dlc <= 1u &&
@@ -294,15 +319,15 @@ static void csv_row(sim *s)
     hx_dyn_state st;
     hx_dyn_get_state(s->dyn, &st);
     const double deg = 57.29577951308232;
-    fprintf(s->csv, "%llu,%.6f,%.5f,%.5f,%.5f,%.6f,%.6f,%.6f", (unsigned long long)s->syncs,
+    fprintf(s->csv.f, "%llu,%.6f,%.5f,%.5f,%.5f,%.6f,%.6f,%.6f", (unsigned long long)s->syncs,
             (double)s->sim_ns * 1e-9, (double)st.plate.x_mm, (double)st.plate.y_mm,
             (double)st.plate.z_mm, st.plate.alpha_rad * deg, st.plate.beta_rad * deg,
             st.plate.gamma_rad * deg);
     for (int i = 0; i < HX_DYN_ARMS; i++)
-        fprintf(s->csv, ",%.7f", st.arm_rad[i] * deg);
+        fprintf(s->csv.f, ",%.7f", st.arm_rad[i] * deg);
     for (int i = 0; i < HX_DYN_ARMS; i++)
-        fprintf(s->csv, ",%.7f", st.motor_rad[i] * deg / (double)s->cfg.dyn.gear_ratio);
-    fprintf(s->csv, ",%d\n", st.plate_ok ? 1 : 0);
+        fprintf(s->csv.f, ",%.7f", st.motor_rad[i] * deg / (double)s->cfg.dyn.gear_ratio);
+    fprintf(s->csv.f, ",%d\n", st.plate_ok ? 1 : 0);
 }
 
 /* Every node sees every frame and keeps what its COB-IDs address (NMT and
@@ -311,7 +336,7 @@ static void csv_row(sim *s)
 static void route(sim *s, const hx_can_frame *f)
 {
     if (is_sync(s, f)) {
-        if (s->csv != NULL)
+        if (s->csv.f != NULL)
             csv_row(s);
         s->syncs++;
     }
@@ -321,7 +346,8 @@ static void route(sim *s, const hx_can_frame *f)
             continue;
         if (n->sdo_abort && f->id == HX_CO_FC_SDO_C2S + (uint32_t)n->id &&
             hx_co_frame_is_sff_data(f)) {
-            sdo_abort_reply(s, n, f);
+            n->sdo_req = *f;
+            n->sdo_pending = true;
             continue;
         }
         hx_drive_rx(&n->drive, f);
@@ -361,13 +387,17 @@ static void process_drives(sim *s)
         size_t count = 0;
         if (hx_drive_process(&n->drive, now, tx, HX_DRIVE_TX_MAX, &count) != HX_OK)
             continue;
-        for (size_t k = 0; k < count; k++) {
-            if (n->silent)
-                break;
-            if (n->no_heartbeat && tx[k].id == HX_CO_FC_HEARTBEAT + (uint32_t)n->id)
-                continue;
-            send_frame(s, &tx[k]);
-        }
+        if (n->silent)
+            continue;
+        for (size_t k = 0; k < count; k++)
+            if (!n->no_heartbeat || !hx_sim_is_heartbeat(&tx[k], n->id))
+                send_frame(s, &tx[k]);
+        hx_can_frame reply;
+        if (n->sdo_pending && hx_sim_sdo_abort_reply(&n->sdo_req, n->id,
+                                                     hx_drive_nmt_state(&n->drive),
+                                                     n->abort_code, &reply))
+            send_frame(s, &reply);
+        n->sdo_pending = false;
     }
 }
 
@@ -381,13 +411,12 @@ static void activate(sim *s, int k)
             continue;
         switch (f->kind) {
         case HX_SIM_FAULT_EMCY:
-            hx_402_drive_fault(hx_drive_axis(&n->drive),
-                               (uint16_t)(f->code != 0 ? f->code : DEFAULT_EMCY_CODE));
+            hx_402_drive_fault(hx_drive_axis(&n->drive), (uint16_t)f->code);
             break;
         case HX_SIM_FAULT_NO_HEARTBEAT: n->no_heartbeat = true; break;
         case HX_SIM_FAULT_SDO_ABORT:
             n->sdo_abort = true;
-            n->abort_code = f->code != 0 ? f->code : DEFAULT_SDO_ABORT;
+            n->abort_code = f->code;
             break;
         case HX_SIM_FAULT_SILENT: n->silent = true; break;
         }
@@ -411,8 +440,8 @@ static void check_faults(sim *s)
             activate(s, k);
     }
     if (s->cfg.die_after_ms != 0 && s->sim_ns >= s->cfg.die_after_ms * 1000000u) {
-        if (s->csv != NULL)
-            fflush(s->csv); /* FILE.part up to here, for a post-mortem */
+        if (s->csv.f != NULL)
+            fflush(s->csv.f); /* FILE.part up to here, for a post-mortem */
         fflush(stdout);
         fflush(stderr);
         raise(SIGKILL);
@@ -463,7 +492,7 @@ static int physics_step(sim *s)
     hx_dyn_state st;
     hx_dyn_get_state(s->dyn, &st);
     apply_torques(s, &st);
-    int rc = hx_dyn_step(s->dyn, (float)s->cfg.step_us * 1e-6f);
+    int rc = hx_dyn_step(s->dyn, hx_sim_step_s(&s->cfg));
     if (rc != HX_OK) {
         fprintf(stderr, PROG ": physics step %llu failed: %s\n", (unsigned long long)s->steps,
                 hx_status_str(rc));
@@ -484,11 +513,24 @@ static int tick(sim *s)
     return physics_step(s);
 }
 
-static void drain(sim *s)
+/* A receive error, other than the -EAGAIN ("nothing yet") and -EINTR the
+ * callers wait out, leaves the nodes deaf: in either mode it is reported
+ * and the run ends with status 1. */
+static int recv_failed(const sim *s, int rc)
+{
+    char buf[160];
+    fprintf(stderr, PROG ": %s\n", hx_can_socketcan_strerror(rc, s->cfg.iface, buf, sizeof buf));
+    return 1;
+}
+
+/* Route every frame waiting.  0 once none is left, else recv_failed(). */
+static int drain(sim *s)
 {
     hx_can_frame f;
-    while (hx_can_recv(s->can, &f, NULL, 0) == 0)
+    int rc;
+    while ((rc = hx_can_recv(s->can, &f, NULL, 0)) == 0)
         route(s, &f);
+    return rc == -EAGAIN || rc == -EINTR ? 0 : recv_failed(s, rc);
 }
 
 static int run_realtime(sim *s)
@@ -496,8 +538,7 @@ static int run_realtime(sim *s)
     uint64_t step_ns = (uint64_t)s->cfg.step_us * 1000u;
     uint64_t deadline = s->t0_mono_ns;
     while (!g_stop) {
-        drain(s);
-        if (tick(s) != 0)
+        if (drain(s) != 0 || tick(s) != 0)
             return 1;
         deadline += step_ns;
         uint64_t now = 0;
@@ -520,12 +561,8 @@ static int run_lockstep(sim *s)
             check_faults(s); /* signal-triggered faults while no frame comes */
             continue;
         }
-        if (rc != 0) {
-            char buf[160];
-            fprintf(stderr, PROG ": %s\n",
-                    hx_can_socketcan_strerror(rc, s->cfg.iface, buf, sizeof buf));
-            return 1;
-        }
+        if (rc != 0)
+            return recv_failed(s, rc);
         route(s, &f);
         if (is_sync(s, &f)) {
             for (uint32_t k = 0; k < s->cfg.steps_per_sync; k++)
@@ -537,46 +574,6 @@ static int run_lockstep(sim *s)
         }
     }
     return 0;
-}
-
-/* ---- the truth CSV ---- */
-
-static int csv_open(sim *s)
-{
-    static char buf[1 << 20];
-    snprintf(s->csv_tmp, sizeof s->csv_tmp, "%s.part", s->cfg.truth_csv);
-    s->csv = fopen(s->csv_tmp, "w");
-    if (s->csv == NULL) {
-        fprintf(stderr, PROG ": cannot create the truth CSV %s (as %s): %s\n",
-                s->cfg.truth_csv, s->csv_tmp, strerror(errno));
-        return -1;
-    }
-    setvbuf(s->csv, buf, _IOFBF, sizeof buf);
-    fputs("sync,sim_t_s,x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg", s->csv);
-    for (int i = 1; i <= HX_DYN_ARMS; i++)
-        fprintf(s->csv, ",arm%d_deg", i);
-    for (int i = 1; i <= HX_DYN_ARMS; i++)
-        fprintf(s->csv, ",motor%d_deg", i);
-    fputs(",pose_valid\n", s->csv);
-    return 0;
-}
-
-/* Flush and close; keep: rename to the final name, else remove.  0, or -1
- * (reported) when a write failed. */
-static int csv_close(sim *s, bool keep)
-{
-    if (s->csv == NULL)
-        return 0;
-    bool bad = ferror(s->csv) != 0;
-    bad |= fclose(s->csv) != 0;
-    s->csv = NULL;
-    if (keep && !bad && rename(s->csv_tmp, s->cfg.truth_csv) == 0)
-        return 0;
-    if (keep)
-        fprintf(stderr, PROG ": truth CSV %s: %s\n", bad ? s->csv_tmp : s->cfg.truth_csv,
-                bad ? "write failed" : strerror(errno));
-    remove(s->csv_tmp);
-    return keep ? -1 : 0;
 }
 
 int main(int argc, char **argv)
@@ -593,16 +590,21 @@ int main(int argc, char **argv)
                 hx_status_str(rc));
         return 2;
     }
-    if (c->truth_csv[0] != '\0' && csv_open(s) != 0) {
+    char msg[HX_TRUTH_CSV_MSG_MAX];
+    if (c->truth_csv[0] != '\0' &&
+        hx_truth_csv_open(&s->csv, c->truth_csv, msg, sizeof msg) != 0) {
+        fprintf(stderr, PROG ": %s\n", msg);
         hx_dyn_destroy(s->dyn);
         return 2;
     }
     for (int i = 0; i < HX_SIM_NODES; i++) {
         hx_drive_config dc = hx_drive_default_config((uint8_t)c->node_ids[i]);
+        /* 0x607D from the joint limits of these settings, not the EDS's */
+        hx_dyn_position_limits(&c->dyn, i, &dc.axis.position_min, &dc.axis.position_max);
         s->nodes[i].id = c->node_ids[i];
         if (hx_drive_init(&s->nodes[i].drive, &dc) != HX_OK) {
             fprintf(stderr, PROG ": drive %d cannot be built\n", c->node_ids[i]);
-            csv_close(s, false);
+            hx_truth_csv_close(&s->csv, false, msg, sizeof msg);
             hx_dyn_destroy(s->dyn);
             return 1;
         }
@@ -623,7 +625,7 @@ int main(int argc, char **argv)
     if (rc != 0) {
         char buf[200];
         fprintf(stderr, PROG ": %s\n", hx_can_socketcan_strerror(rc, c->iface, buf, sizeof buf));
-        csv_close(s, false);
+        hx_truth_csv_close(&s->csv, false, msg, sizeof msg);
         hx_dyn_destroy(s->dyn);
         return 1;
     }
@@ -633,7 +635,7 @@ int main(int argc, char **argv)
             fprintf(stderr, PROG ": cannot create the ground truth %s: %s\n", c->truth_name,
                     strerror(-rc));
             hx_can_close(s->can);
-            csv_close(s, false);
+            hx_truth_csv_close(&s->csv, false, msg, sizeof msg);
             hx_dyn_destroy(s->dyn);
             return 1;
         }
@@ -663,8 +665,11 @@ int main(int argc, char **argv)
     hx_can_close(s->can);
     if (s->truth_open)
         hx_truth_writer_close(&s->truth);
-    if (csv_close(s, true) != 0 && rc == 0)
-        rc = 1;
+    if (hx_truth_csv_close(&s->csv, true, msg, sizeof msg) != 0) {
+        fprintf(stderr, PROG ": %s\n", msg);
+        if (rc == 0)
+            rc = 1;
+    }
     hx_dyn_destroy(s->dyn);
     return rc;
 }

@@ -12,6 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
+#include <sys/stat.h>
 
 void hx_sim_default_config(hx_sim_config *c)
 {
@@ -30,6 +31,11 @@ void hx_sim_default_config(hx_sim_config *c)
     c->truth = true;
     c->truth_every = 1;
     c->dyn = hx_dyn_default_config();
+}
+
+float hx_sim_step_s(const hx_sim_config *c)
+{
+    return (float)c->step_us * 1e-6f;
 }
 
 static void msg(char *err, size_t size, const char *fmt, ...)
@@ -215,6 +221,27 @@ static int parse_trigger(const char *s, hx_sim_trigger *t, uint64_t *at_ms, char
 /* An EMCY error code is 16 bits; an SDO abort code 32. */
 #define EMCY_CODE_MAX 0xFFFFu
 
+static uint32_t default_code(hx_sim_fault_kind kind)
+{
+    if (kind == HX_SIM_FAULT_EMCY)
+        return HX_SIM_DEFAULT_EMCY_CODE;
+    return kind == HX_SIM_FAULT_SDO_ABORT ? HX_SIM_DEFAULT_SDO_ABORT : 0u;
+}
+
+/* A fault's code, 1..max: 0 is not a fault (CiA 301 EMCY "no error", no
+ * SDO abort code), which the message says. */
+static int get_code(const char *name, const char *v, uint64_t max, uint64_t *out, char *why,
+                    size_t n)
+{
+    int rc = get_whole(name, v, 1, max, out, why, n);
+    char scratch[HX_SIM_ERR_MAX];
+    uint64_t zero;
+    if (rc == OUT_OF_RANGE && get_whole(name, v, 0, 0, &zero, scratch, sizeof scratch) == 0)
+        msg(why, n, "%s '%s' is out of range 1..%llu: 0 is no fault (\"no error\" as an EMCY "
+            "error code, and no SDO abort code)", name, v, (unsigned long long)max);
+    return rc;
+}
+
 int hx_sim_parse_fault(const char *spec, hx_sim_fault *f, char *err, size_t err_size)
 {
     char buf[96], why[200];
@@ -248,10 +275,11 @@ int hx_sim_parse_fault(const char *spec, hx_sim_fault *f, char *err, size_t err_
     }
     if (when != NULL && parse_trigger(when, &f->trigger, &f->at_ms, why, sizeof why) != 0)
         goto bad;
+    f->code = default_code(f->kind);
     if (code != NULL) {
         uint64_t max = f->kind == HX_SIM_FAULT_EMCY ? EMCY_CODE_MAX : UINT32_MAX;
-        if (get_whole(f->kind == HX_SIM_FAULT_EMCY ? "EMCY code" : "code", code, 0, max, &v,
-                      why, sizeof why) != 0)
+        if (get_code(f->kind == HX_SIM_FAULT_EMCY ? "EMCY code" : "code", code, max, &v, why,
+                     sizeof why) != 0)
             goto bad;
         f->code = (uint32_t)v;
     }
@@ -334,6 +362,21 @@ static const key_def keys[] = {
 #undef OTHER
 #define N_KEYS (sizeof keys / sizeof keys[0])
 
+/* Where the settings that the checks across the file and the command line
+ * name are kept; NULL for the others. */
+static hx_sim_origin *origin_of(hx_sim_config *c, const key_def *k)
+{
+    if (k->type == K_NODES)
+        return &c->nodes_from;
+    if (k->offset == offsetof(hx_sim_config, step_us))
+        return &c->step_from;
+    if (k->offset == offsetof(hx_sim_config, dyn) + offsetof(hx_dyn_config, max_substep_s))
+        return &c->substep_from;
+    if (k->offset == offsetof(hx_sim_config, truth_csv))
+        return &c->csv_from;
+    return NULL;
+}
+
 /* Apply one value; name is "[section] key" or "--option" for messages. */
 static int set_key(hx_sim_config *c, const key_def *k, const char *name, const char *v,
                    char *why, size_t n)
@@ -381,10 +424,11 @@ static int set_key(hx_sim_config *c, const key_def *k, const char *name, const c
         }
         memcpy(p, v, strlen(v) + 1u);
         return 0;
-    case K_SHM_NAME:
-        if (v[0] != '/' || strlen(v) >= sizeof c->truth_name) {
-            msg(why, n, "%s '%s' must start with '/' and have at most %zu characters", name,
-                v, sizeof c->truth_name - 1u);
+    case K_SHM_NAME: /* shm_open() takes one '/' only, the first character */
+        if (v[0] != '/' || v[1] == '\0' || strchr(v + 1, '/') != NULL ||
+            strlen(v) >= sizeof c->truth_name) {
+            msg(why, n, "%s '%s' must be '/' and a name without '/', at most %zu characters "
+                "in all", name, v, sizeof c->truth_name - 1u);
             return -1;
         }
         memcpy(p, v, strlen(v) + 1u);
@@ -433,8 +477,9 @@ int hx_sim_config_option(hx_sim_config *c, const char *option, const char *value
         }
         if (set_key(c, k, name, value, err, err_size) != 0)
             return -1;
-        if (k->type == K_NODES)
-            c->nodes_from = (hx_sim_origin){NULL, 0, value};
+        hx_sim_origin *o = origin_of(c, k);
+        if (o != NULL)
+            *o = (hx_sim_origin){NULL, 0, value};
         return 0;
     }
     msg(err, err_size, "%s is not an option with a value", name);
@@ -492,7 +537,7 @@ static int fault_key(ini_ctx *x, const char *section, const char *key, const cha
         }
     } else if (strcmp(key, "code") == 0) {
         /* 16 bits for kind emcy: checked at the end, kind may follow */
-        if (get_whole(name, v, 0, UINT32_MAX, &u, x->why, sizeof x->why) != 0)
+        if (get_code(name, v, UINT32_MAX, &u, x->why, sizeof x->why) != 0)
             return -1;
         f->code = (uint32_t)u;
         x->fault_code_line[i - 1] = line;
@@ -536,8 +581,9 @@ static int on_key(void *ctx, const char *section, const char *key, const char *v
         if (set_key(x->c, &keys[i], name, value, x->why, sizeof x->why) != 0)
             return HX_EINVAL;
         x->key_line[i] = line;
-        if (keys[i].type == K_NODES)
-            x->c->nodes_from = (hx_sim_origin){x->file, line, NULL};
+        hx_sim_origin *o = origin_of(x->c, &keys[i]);
+        if (o != NULL)
+            *o = (hx_sim_origin){x->file, line, NULL};
         if (strcmp(section, "dynamics") == 0 || strcmp(section, "disturbances") == 0)
             x->dynamics_last = line;
         return HX_OK;
@@ -557,10 +603,11 @@ static unsigned key_line(const ini_ctx *x, const char *key)
     return 0;
 }
 
-/* The checks between the keys of [faultN]. */
+/* The checks between the keys of [faultN]; a fault without a code gets
+ * its kind's, known only now. */
 static int faults_check(const ini_ctx *x, char *err, size_t n)
 {
-    const hx_sim_config *c = x->c;
+    hx_sim_config *c = x->c;
     for (int i = 0; i < c->n_faults; i++) {
         if (x->fault_line[i] == 0) {
             int j = i + 1;
@@ -575,9 +622,11 @@ static int faults_check(const ini_ctx *x, char *err, size_t n)
                 x->fault_line[i], i + 1);
             return -1;
         }
-        const hx_sim_fault *f = &c->faults[i];
+        hx_sim_fault *f = &c->faults[i];
+        if (x->fault_code_line[i] == 0)
+            f->code = default_code(f->kind);
         if (f->kind == HX_SIM_FAULT_EMCY && f->code > EMCY_CODE_MAX) {
-            msg(err, n, "%s:%u: [fault%d] code 0x%X is out of range 0..%u for kind emcy (an "
+            msg(err, n, "%s:%u: [fault%d] code 0x%X is out of range 1..%u for kind emcy (an "
                 "EMCY error code has 16 bits)", x->file, x->fault_code_line[i], i + 1,
                 (unsigned)f->code, EMCY_CODE_MAX);
             return -1;
@@ -589,8 +638,10 @@ static int faults_check(const ini_ctx *x, char *err, size_t n)
 /*
  * hx_dyn_create() takes the [dynamics] and [geometry] keys together: its
  * limit on the substep (the gear mesh mode, sim/dyn.h) involves several of
- * them.  Ask it, and when a shorter max_substep_s would do, find how much
- * shorter by bisection on hx_dyn_create() itself.
+ * them.  Ask it; when it refuses, the longest substep the mode allows is
+ * 0.5 / hx_dyn_mesh_omega_rad_s(), nudged down with nextafterf() until the
+ * product is within 0.5 in float too, and if hx_dyn_create() takes the
+ * settings with that substep, max_substep_s is what it refused.
  */
 static int dyn_check(const ini_ctx *x, char *err, size_t n)
 {
@@ -599,8 +650,6 @@ static int dyn_check(const ini_ctx *x, char *err, size_t n)
     hx_dyn_destroy(d);
     if (rc == HX_OK)
         return 0;
-    /* The longest substep the mesh mode allows; when the settings pass
-     * with it, the substep was what failed. */
     hx_dyn_config p = x->c->dyn;
     const float omega = hx_dyn_mesh_omega_rad_s(&p);
     float good = 0.0f;
@@ -694,7 +743,21 @@ static void fault_where(char *buf, size_t n, const hx_sim_fault *f, int index)
         msg(buf, n, "fault %d:", index + 1);
 }
 
-int hx_sim_config_check(const hx_sim_config *c, char *err, size_t err_size)
+/* "KEY at FILE:LINE", "--OPTION" or "the default KEY": a setting that a
+ * message names beside the one it is about (option NULL for a key that
+ * has none, whose origin is never an argument). */
+static void origin_name(char *buf, size_t n, const hx_sim_origin *o, const char *key,
+                        const char *option)
+{
+    if (o->file != NULL)
+        msg(buf, n, "%s at %s:%u", key, o->file, o->line);
+    else if (o->arg != NULL)
+        msg(buf, n, "--%s", option);
+    else
+        msg(buf, n, "the default %s", key);
+}
+
+static int faults_nodes_check(const hx_sim_config *c, char *err, size_t err_size)
 {
     for (int i = 0; i < c->n_faults; i++) {
         const hx_sim_fault *f = &c->faults[i];
@@ -705,17 +768,54 @@ int hx_sim_config_check(const hx_sim_config *c, char *err, size_t err_size)
             continue;
         char where[HX_SIM_PATH_MAX], nodes_from[HX_SIM_PATH_MAX];
         fault_where(where, sizeof where, f, i);
-        const hx_sim_origin *o = &c->nodes_from;
-        if (o->file != NULL)
-            msg(nodes_from, sizeof nodes_from, "[bus] nodes at %s:%u", o->file, o->line);
-        else if (o->arg != NULL)
-            msg(nodes_from, sizeof nodes_from, "--nodes");
-        else
-            msg(nodes_from, sizeof nodes_from, "the default");
+        origin_name(nodes_from, sizeof nodes_from, &c->nodes_from, "[bus] nodes", "nodes");
         const int *id = c->node_ids;
         msg(err, err_size, "%s node %d is not one of the simulated nodes %d,%d,%d,%d,%d,%d (%s)",
             where, f->node_id, id[0], id[1], id[2], id[3], id[4], id[5], nodes_from);
         return -1;
     }
     return 0;
+}
+
+/* hx_dyn_step() refuses a step of too many substeps only when it is made:
+ * found here, before the simulator says it is ready. */
+static int substeps_check(const hx_sim_config *c, char *err, size_t err_size)
+{
+    float steps = hx_dyn_substeps(&c->dyn, hx_sim_step_s(c));
+    if (steps <= (float)HX_DYN_MAX_SUBSTEPS)
+        return 0;
+    char step_from[HX_SIM_PATH_MAX], substep_from[HX_SIM_PATH_MAX];
+    origin_name(step_from, sizeof step_from, &c->step_from, "[sim] step_us", "step-us");
+    origin_name(substep_from, sizeof substep_from, &c->substep_from, "[dynamics] max_substep_s",
+                NULL);
+    msg(err, err_size, "a physics step of %u us (%s) in substeps of at most %g s (%s) is %.0f "
+        "substeps, more than the %d of one hx_dyn_step (sim/dyn.h)", (unsigned)c->step_us,
+        step_from, (double)c->dyn.max_substep_s, substep_from, (double)steps,
+        HX_DYN_MAX_SUBSTEPS);
+    return -1;
+}
+
+/* The CSV is written as FILE.part and renamed to FILE at the end, which
+ * cannot replace a directory: refused before the run rather than after. */
+static int csv_check(const hx_sim_config *c, char *err, size_t err_size)
+{
+    struct stat st;
+    if (c->truth_csv[0] == '\0' || stat(c->truth_csv, &st) != 0 || !S_ISDIR(st.st_mode))
+        return 0;
+    const hx_sim_origin *o = &c->csv_from;
+    char where[HX_SIM_PATH_MAX];
+    if (o->file != NULL)
+        msg(where, sizeof where, "%s:%u: [truth] csv", o->file, o->line);
+    else
+        msg(where, sizeof where, "--truth-csv");
+    msg(err, err_size, "%s '%s' is a directory, not a file name for the truth CSV", where,
+        c->truth_csv);
+    return -1;
+}
+
+int hx_sim_config_check(const hx_sim_config *c, char *err, size_t err_size)
+{
+    if (faults_nodes_check(c, err, err_size) != 0 || substeps_check(c, err, err_size) != 0)
+        return -1;
+    return csv_check(c, err, err_size);
 }

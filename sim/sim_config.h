@@ -20,6 +20,9 @@
  * must fit the uint64_t simulated clock. */
 #define HX_SIM_MS_MAX (UINT64_MAX / 1000000u)
 
+#define HX_SIM_DEFAULT_EMCY_CODE 0x2310u     /* continuous over-current */
+#define HX_SIM_DEFAULT_SDO_ABORT 0x08000000u  /* general error */
+
 typedef enum hx_sim_mode { HX_SIM_REALTIME = 0, HX_SIM_LOCKSTEP = 1 } hx_sim_mode;
 
 typedef enum hx_sim_fault_kind {
@@ -49,8 +52,9 @@ typedef struct hx_sim_fault {
     hx_sim_fault_kind kind;
     hx_sim_trigger trigger;
     uint64_t at_ms;         /* simulated ms, for HX_SIM_AT_TIME, 0..HX_SIM_MS_MAX */
-    uint32_t code;          /* EMCY: CiA 402 error code (default 0x2310);
-                               SDO abort: abort code (default 0x08000000) */
+    uint32_t code;          /* EMCY: CiA 402 error code, 1..0xFFFF (default
+                               HX_SIM_DEFAULT_EMCY_CODE); SDO abort: abort code, not 0
+                               (default HX_SIM_DEFAULT_SDO_ABORT); 0 for the others */
     hx_sim_origin from;     /* [faultN]'s node line, or the --fault spec */
 } hx_sim_fault;
 
@@ -75,9 +79,15 @@ typedef struct hx_sim_config {
     hx_sim_fault faults[HX_SIM_FAULTS_MAX];
     int n_faults;
     hx_sim_origin nodes_from;       /* where node_ids came from */
+    hx_sim_origin step_from;        /* where step_us came from */
+    hx_sim_origin substep_from;     /* where dyn.max_substep_s came from */
+    hx_sim_origin csv_from;         /* where truth_csv came from */
 } hx_sim_config;
 
 void hx_sim_default_config(hx_sim_config *c);
+
+/* The physics step, s, as hx_dyn_step() is given it. */
+float hx_sim_step_s(const hx_sim_config *c);
 
 /*
  * Whole numbers, here and on the command line, are decimal without a leading
@@ -108,8 +118,8 @@ int hx_sim_config_option(hx_sim_config *c, const char *option, const char *value
                          size_t err_size);
 
 /* A fault spec "NODE:KIND[@MS|@usr1|@usr2][:CODE]", KIND emcy, no-heartbeat,
- * sdo-abort or silent (the spec is kept for messages).  0, or -1 with err
- * "'SPEC': reason". */
+ * sdo-abort or silent (the spec is kept for messages); without CODE, the
+ * kind's default.  0, or -1 with err "'SPEC': reason". */
 int hx_sim_parse_fault(const char *spec, hx_sim_fault *f, char *err, size_t err_size);
 
 /* "1,2,3,4,5,6": six distinct node-IDs 1..127.  0, or -1 with err the
@@ -117,8 +127,10 @@ int hx_sim_parse_fault(const char *spec, hx_sim_fault *f, char *err, size_t err_
 int hx_sim_parse_nodes(const char *s, int ids[HX_SIM_NODES], char *err, size_t err_size);
 
 /* The checks between the file and the command line, after everything is
- * applied: every fault names a configured node.  0 or -1 (err written,
- * naming the fault's FILE:LINE or --fault). */
+ * applied: every fault names a configured node, a physics step takes at
+ * most HX_DYN_MAX_SUBSTEPS substeps, and the truth CSV is not an existing
+ * directory.  0 or -1 (err written, naming the FILE:LINE and key or the
+ * option of each setting involved). */
 int hx_sim_config_check(const hx_sim_config *c, char *err, size_t err_size);
 
 #endif

@@ -16,6 +16,10 @@ sim/hexa-sim_LDLIBS = $(SIM_LDLIBS)
 # (sim/camera_sim.h).
 SIM_SRCS += sim/render.cpp sim/camera_sim.cpp
 SIM_SRCS += sim/truth.c
+# The truth CSV, written beside its name and renamed at the end.
+SIM_SRCS += sim/truth_csv.c
+# What the injected faults do to a node's frames (sim/node_fault.h).
+SIM_SRCS += sim/node_fault.c
 # The simulated camera as a hal/camera.h driver (sim/camera_truth.h): the
 # truth's pose rendered per grab.
 SIM_SRCS += sim/camera_truth.c

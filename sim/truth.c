@@ -45,16 +45,17 @@ int hx_truth_writer_open(hx_truth_writer *w, const char *name)
     int fd = shm_open(name, O_RDWR | O_CREAT, 0644);
     if (fd < 0)
         return -errno;
-    if (ftruncate(fd, (off_t)sizeof(hx_truth_shm)) != 0) {
-        int e = errno;
-        close(fd);
+    void *p = MAP_FAILED;
+    if (ftruncate(fd, (off_t)sizeof(hx_truth_shm)) == 0)
+        p = mmap(NULL, sizeof(hx_truth_shm), PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
+    int e = errno; /* of the call that failed, when one did */
+    close(fd);
+    if (p == MAP_FAILED) {
+        /* the name is this writer's (it takes over a dead one's too): an
+         * object it cannot use must not stay behind in /dev/shm */
+        shm_unlink(name);
         return -e;
     }
-    void *p = mmap(NULL, sizeof(hx_truth_shm), PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
-    int e = errno;
-    close(fd);
-    if (p == MAP_FAILED)
-        return -e;
     hx_truth_shm *shm = p;
     /* Taking over an object a dead writer left: invalidate the magic first
      * so a reader never pairs the new header with a stale sample, and start

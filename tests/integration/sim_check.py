@@ -130,7 +130,7 @@ def realtime_checks(a, cp):
     truth = f"/hx-sim-check-{os.getpid()}"
     net = canopen.Network()
     net.connect(interface="socketcan", channel=a.iface)
-    fr = Frames(net, [0x701, 0x704, 0x181, 0x083])
+    fr = Frames(net, [0x701, 0x704, 0x706, 0x181, 0x083, 0x582])
     # Arms not coupled through the plate: node 1 alone is driven, and the
     # limp arms must not drag it around (the config file path is tested too).
     cfg = os.path.join(tempfile.mkdtemp(), "uncoupled.ini")
@@ -140,13 +140,15 @@ def realtime_checks(a, cp):
     # up in the SIGTERM check's message, also after a failure.
     sim = Sim(a.sim, a.iface, "-v", "-c", cfg, "--truth", truth, "--fault", "2:sdo-abort",
               "--fault", "3:emcy@300:0x3210", "--fault", "4:no-heartbeat@usr1",
-              "--fault", "5:silent@usr2")
+              "--fault", "5:silent@usr2", "--fault", "6:no-heartbeat")
     try:
         if not check(sim.ready is not None and "ready" in sim.ready and "realtime" in sim.ready,
                      f"hexa-sim realtime ready line: {sim.ready!r}"):
             return
         boot = fr.get(0x701)
         check(boot == b"\x00", f"boot-up of node 1 (0x701 {boot!r})")
+        boot = fr.get(0x706)
+        check(boot == b"\x00", f"boot-up of node 6, no-heartbeat from the start (0x706 {boot!r})")
         node = add_node(net, 1, a.eds)
 
         # Identity, each against the EDS read by configparser.
@@ -272,6 +274,19 @@ def realtime_checks(a, cp):
             check(False, "node 2 (sdo-abort) answered an SDO upload")
         except canopen.SdoAbortedError as e:
             check(e.code == 0x08000000, f"node 2 aborts SDO with {e.code:#010x}")
+        # NMT stopped: no SDO (CiA 301), not even an abort; the NMT command
+        # goes first, and the simulator takes the frames in order.
+        upload_1000 = bytes([0x40, 0x00, 0x10, 0, 0, 0, 0, 0])
+        fr.drain(0x582)
+        net.send_message(0x000, bytes([0x02, 2]))
+        net.send_message(0x602, upload_1000)
+        got = fr.get(0x582, timeout=2.0)
+        check(got is None, f"node 2 (sdo-abort) stopped: no SDO answer ({got!r})")
+        net.send_message(0x000, bytes([0x80, 2]))
+        net.send_message(0x602, upload_1000)
+        got = fr.get(0x582)
+        check(got is not None and got[0] == 0x80,
+              f"node 2 pre-operational again: the abort comes back ({got!r})")
         em = fr.get(0x083)
         ok = em is not None and len(em) == 8
         code, reg = struct.unpack_from("<HB", em) if ok else (0, 0)
@@ -324,6 +339,66 @@ def realtime_checks(a, cp):
         rc = None
     sim.stop()
     check(rc == -signal.SIGKILL, f"--die-after-ms 200: killed by SIGKILL (status {rc})")
+
+
+# ---------------------------------------------------------------------------
+def deaf_checks(a):
+    """Realtime on an interface of its own that goes down under it: the
+    receive error ends the run with status 1 (a deaf simulator must not
+    carry on stepping)."""
+    iface = "hxsimdn0"
+
+    def ip(*args):
+        return subprocess.run(["ip", "link", *args], capture_output=True, text=True)
+
+    r = ip("add", "dev", iface, "type", "vcan")
+    if not check(r.returncode == 0 and ip("set", iface, "up").returncode == 0,
+                 f"a vcan {iface} of its own (needs root): {r.stderr.strip()}"):
+        return
+    try:
+        sim = Sim(a.sim, iface, "--no-truth")
+        ready = sim.ready
+        ip("set", iface, "down")
+        try:
+            rc = sim.p.wait(timeout=WAIT_S)
+        except subprocess.TimeoutExpired:
+            rc = None
+        _, err = sim.stop()
+        check(ready is not None and rc == 1 and iface in err,
+              f"realtime, {iface} taken down: status {rc} (want 1), {err.strip()!r}")
+    finally:
+        ip("del", iface)
+
+
+def config_checks(a):
+    """What the configuration gives the drives and the truth CSV, in
+    lockstep (SDO answered without SYNCs)."""
+    d = tempfile.mkdtemp()
+    cfg = os.path.join(d, "gear50.ini")
+    with open(cfg, "w") as fh:
+        fh.write("[dynamics]\ngear_ratio = 50\n")
+    csv = os.path.join(d, "t.csv")
+    net = canopen.Network()
+    net.connect(interface="socketcan", channel=a.iface)
+    sim = Sim(a.sim, a.iface, "--mode", "lockstep", "--no-truth", "-c", cfg, "--truth-csv", csv)
+    try:
+        if not check(sim.ready is not None and "lockstep" in sim.ready,
+                     f"lockstep, gear_ratio 50: ready ({sim.ready!r})"):
+            return
+        node = add_node(net, 1, a.eds)
+        lim = [int.from_bytes(node.sdo.upload(0x607D, s), "little", signed=True) for s in (1, 2)]
+        # -50 and 80 deg x 50 x 16384 / 360 = -113777.8 and 182044.4, outward
+        want = [math.floor(-50 / 360 * 50 * 16384), math.ceil(80 / 360 * 50 * 16384)]
+        check(lim == want, f"0x607D:1..2 {lim} from the joint limits at gear_ratio 50 ({want})")
+        os.mkdir(csv)  # the rename at the end cannot replace a directory
+    except Exception as e:
+        check(False, f"config checks: {e!r}")
+    finally:
+        rc, err = sim.stop()
+        net.disconnect()
+    part = csv + ".part"
+    check(rc == 1 and part in err and os.path.isfile(part) and os.path.getsize(part) > 0,
+          f"truth CSV not renamed: status {rc}, {csv}.part kept and named: {err.strip()!r}")
 
 
 # ---------------------------------------------------------------------------
@@ -403,6 +478,11 @@ def main():
         lockstep_checks(a)
     except Exception as e:
         check(False, f"lockstep checks: {e!r}")
+    for checks in (deaf_checks, config_checks):
+        try:
+            checks(a)
+        except Exception as e:
+            check(False, f"{checks.__name__}: {e!r}")
     print(f"sim: {passed} passed, {failed} failed")
     sys.exit(1 if failed else 0)
 

@@ -5,7 +5,11 @@
 #
 # 1. Configuration: --help; sim/hexa-sim.ini (every key at its default) is
 #    accepted; bad lines (unknown key, unknown section, bad value, not
-#    key = value) exit with status 2 and a message naming FILE:LINE.
+#    key = value) exit with status 2 and a message naming FILE:LINE; so do
+#    bad options (naming the option, a short one in a cluster too) and
+#    settings that would fail only at run time (a fault code 0, a truth
+#    name with two '/', a truth CSV that is a directory, a step of more
+#    substeps than the dynamics take).
 # 2. tests/integration/sim_check.py: an independent master (the PyPI
 #    canopen package, loading sim/hexavis-drive.eds) against the running
 #    simulator in realtime and lockstep mode (see that file).
@@ -15,7 +19,7 @@ cd "$(dirname "$0")/../.."
 B=${1:?usage: tests/integration/sim_check.sh BUILD_DIR [IFACE]}
 IFACE=${2:-${VCAN_IFACE:-vcan0}}
 SIM=$B/sim/hexa-sim
-PY=build/venv/bin/python3
+PY=${HX_VENV:-build/venv}/bin/python3
 passed=0 failed=0
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
@@ -61,6 +65,29 @@ out=$("$SIM" -c "$TMP/missing.ini" 2>&1); rc=$?
 if [ $rc -eq 2 ] && grep -q "$TMP/missing.ini" <<<"$out"; then ok "missing file: status 2"; else bad "missing file: status $rc, '$out'"; fi
 out=$("$SIM" --fault 9:emcy 2>&1); rc=$?
 if [ $rc -eq 2 ] && grep -q 'node 9' <<<"$out"; then ok "fault on an unknown node: status 2"; else bad "fault on node 9: status $rc, '$out'"; fi
+
+# usage_err NAME WANT ARG...: the simulator with ARGs exits with status 2
+# before it opens the bus, saying WANT.
+usage_err() {
+    local name=$1 want=$2
+    shift 2
+    out=$("$SIM" -i hxnosuch0 "$@" 2>&1); rc=$?
+    if [ $rc -eq 2 ] && grep -qF -- "$want" <<<"$out"; then
+        ok "$name: status 2, '$out'"
+    else
+        bad "$name: status $rc (want 2), '$out' (want $want)"
+    fi
+}
+usage_err unknown-short-in-cluster "unknown option '-x'" -xv
+usage_err unknown-long "option '--bogus'" --bogus
+usage_err missing-value "option '--nodes' needs a value" --nodes
+usage_err emcy-code-0 "0 is no fault" --fault 1:emcy@0:0
+usage_err abort-code-0 "0 is no fault" --fault 2:sdo-abort:0
+usage_err truth-name-two-slashes "--truth '/a/b'" --truth /a/b
+usage_err truth-csv-directory "--truth-csv '$TMP' is a directory" --truth-csv "$TMP"
+printf '[dynamics]\nmax_substep_s = 5e-7\n' >"$TMP/substep.ini"
+usage_err too-many-substeps "max_substep_s at $TMP/substep.ini:2" -c "$TMP/substep.ini" \
+    --step-us 1000000
 
 if [ ! -x "$PY" ]; then
     bad "no $PY: run tools/setup-deps --python"

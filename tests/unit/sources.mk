@@ -58,6 +58,8 @@ UNIT_TESTS += vision_pipeline
 UNIT_TESTS += sim_truth
 # The simulated camera driver (sim/camera_truth.h) on a truth object of its own.
 UNIT_TESTS += sim_camera_truth
+# What hexa-sim's injected faults do to a node's frames (sim/node_fault.h).
+UNIT_TESTS += sim_node_fault
 UNIT_TESTS += vision_video
 # Output files written under a temporary and renamed when whole (drivers/host_out.c).
 UNIT_TESTS += host_out

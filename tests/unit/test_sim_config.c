@@ -1,14 +1,21 @@
 /* hexa-sim's settings (sim/sim_config.h): the INI file and the command-line
  * options against the ranges written in sim/hexa-sim.ini and --help, with
  * the limits worked by hand (2^64 - 1 = 18446744073709551615, FLT_MAX
- * about 3.40282e38, the gear mesh mode of sim/dyn.h's defaults). */
+ * about 3.40282e38, the gear mesh mode of sim/dyn.h's defaults); the
+ * checks across the file and the command line; and sim/hexa-sim.ini itself
+ * against the built-in defaults, key by key. */
 #include "hx_test.h"
 
 #include "sim_config.h"
 
+#include "hexavis/drivers/host_file.h"
+#include "hexavis/ini.h"
+
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #define FILE_NAME "t.ini"
 
@@ -102,7 +109,7 @@ static const whole_setting wholes[] = {
     {"dynamics", "encoder_counts_per_rev", NULL, "1", "4294967295", "0", "4294967296"},
     {"fault1", "node", NULL, "1", "127", "0", "128"},
     {"fault1", "at", NULL, "0", "18446744073709", NULL, "18446744073710"},
-    {"fault1", "code", NULL, "0", "4294967295", NULL, "4294967296"},
+    {"fault1", "code", NULL, "1", "4294967295", "0", "4294967296"},
 };
 
 /* [section] key = value in a file, on *line */
@@ -355,6 +362,132 @@ static void defaults_and_shipped_values_pass(void **state)
     assert_int_equal(hx_sim_config_check(&cfg, err, sizeof err), 0);
 }
 
+/* ---- 5. fault codes: 0 is no fault, a missing code is the kind's ---- */
+
+static void fault_code_zero_rejected_missing_code_defaulted(void **state)
+{
+    (void)state;
+    hx_sim_fault f;
+    assert_int_not_equal(hx_sim_parse_fault("1:emcy@0:0", &f, err, sizeof err), 0);
+    assert_has(err, "'1:emcy@0:0'");
+    assert_has(err, "out of range 1..65535");
+    assert_has(err, "0 is no fault");
+    assert_int_not_equal(hx_sim_parse_fault("2:sdo-abort:0", &f, err, sizeof err), 0);
+    assert_has(err, "out of range 1..4294967295");
+    assert_has(err, "0 is no fault");
+    ini_rejects("[fault1]\nnode = 3\nkind = emcy\ncode = 0\n", 4, "code");
+    assert_has(err, "0 is no fault");
+    /* without a code, the kind's default (the file may give kind last) */
+    assert_int_equal(hx_sim_parse_fault("3:emcy", &f, err, sizeof err), 0);
+    assert_int_equal(f.code, 0x2310);
+    assert_int_equal(hx_sim_parse_fault("3:sdo-abort@usr1", &f, err, sizeof err), 0);
+    assert_int_equal(f.code, 0x08000000);
+    assert_int_equal(hx_sim_parse_fault("3:emcy:1", &f, err, sizeof err), 0);
+    assert_int_equal(f.code, 1);
+    assert_int_equal(ini("[fault1]\nnode = 3\nkind = sdo-abort\n[fault2]\nnode = 4\n"), 0);
+    assert_int_equal(cfg.faults[0].code, 0x08000000);
+    assert_int_equal(cfg.faults[1].code, 0x2310);
+}
+
+/* ---- 6. shm_open() takes one '/', the first character ---- */
+
+static void truth_name_has_one_slash(void **state)
+{
+    (void)state;
+    hx_sim_default_config(&cfg);
+    assert_int_not_equal(option("truth", "/a/b"), 0);
+    assert_has(err, "--truth '/a/b'");
+    assert_has(err, "without '/'");
+    assert_int_not_equal(option("truth", "/"), 0);
+    assert_int_not_equal(option("truth", "a"), 0);
+    assert_int_equal(option("truth", "/a-b.c"), 0);
+    assert_string_equal(cfg.truth_name, "/a-b.c");
+    ini_rejects("[truth]\nname = /hexavis/truth\n", 2, "[truth] name");
+}
+
+/* ---- 7. the checks after the file and the command line ---- */
+
+static void step_of_too_many_substeps_rejected(void **state)
+{
+    (void)state;
+    /* 1 s in substeps of 5e-7 s: 2 * 10^6, hx_dyn_step takes 10^6 */
+    assert_int_equal(ini("[sim]\nstep_us = 1000000\n[dynamics]\nmax_substep_s = 5e-7\n"), 0);
+    assert_int_not_equal(hx_sim_config_check(&cfg, err, sizeof err), 0);
+    assert_has(err, "[sim] step_us at " FILE_NAME ":2");
+    assert_has(err, "[dynamics] max_substep_s at " FILE_NAME ":4");
+    assert_has(err, "more than the 1000000");
+    /* the command line's step: named, and short enough (8 * 10^5) passes */
+    assert_int_equal(option("step-us", "1000000"), 0);
+    assert_int_not_equal(hx_sim_config_check(&cfg, err, sizeof err), 0);
+    assert_has(err, "--step-us");
+    assert_int_equal(option("step-us", "400000"), 0);
+    assert_int_equal(hx_sim_config_check(&cfg, err, sizeof err), 0);
+    /* the default step, 1 ms, in substeps of 1e-10 s: 10^7 */
+    assert_int_equal(ini("[dynamics]\nmax_substep_s = 1e-10\n"), 0);
+    assert_int_not_equal(hx_sim_config_check(&cfg, err, sizeof err), 0);
+    assert_has(err, "the default [sim] step_us");
+    assert_has(err, FILE_NAME ":2");
+}
+
+static void truth_csv_directory_rejected(void **state)
+{
+    (void)state;
+    char dir[] = "/tmp/hx-test-sim-config-XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char file[sizeof dir + 16];
+    snprintf(file, sizeof file, "%s/t.csv", dir);
+    hx_sim_default_config(&cfg);
+    assert_int_equal(option("truth-csv", dir), 0);
+    assert_int_not_equal(hx_sim_config_check(&cfg, err, sizeof err), 0);
+    assert_has(err, "--truth-csv");
+    assert_has(err, dir);
+    assert_has(err, "is a directory");
+    char text[128];
+    snprintf(text, sizeof text, "[truth]\ncsv = %s\n", dir);
+    assert_int_equal(ini(text), 0);
+    assert_int_not_equal(hx_sim_config_check(&cfg, err, sizeof err), 0);
+    assert_has(err, FILE_NAME ":2: [truth] csv");
+    assert_int_equal(option("truth-csv", file), 0); /* a file in it is fine */
+    assert_int_equal(hx_sim_config_check(&cfg, err, sizeof err), 0);
+    assert_int_equal(rmdir(dir), 0);
+}
+
+/* ---- 8. sim/hexa-sim.ini holds every key at its default ---- */
+
+static hx_sim_config defaults;
+
+/* Each key of the shipped file alone on the defaults changes nothing but
+ * where the setting came from. */
+static int shipped_key(void *ctx, const char *section, const char *key, const char *value,
+                       unsigned line)
+{
+    (void)ctx;
+    char text[256];
+    snprintf(text, sizeof text, "[%s]\n%s = %s\n", section, key, value);
+    if (ini(text) != 0)
+        fail_msg("sim/hexa-sim.ini:%u: [%s] %s = %s: %s", line, section, key, value, err);
+    cfg.nodes_from = cfg.step_from = cfg.substep_from = cfg.csv_from = defaults.nodes_from;
+    if (memcmp(&cfg, &defaults, sizeof cfg) != 0)
+        fail_msg("sim/hexa-sim.ini:%u: [%s] %s = %s is not the default", line, section, key,
+                 value);
+    return 0;
+}
+
+static void shipped_ini_is_the_defaults(void **state)
+{
+    (void)state;
+    char *text = NULL;
+    size_t len = 0;
+    /* tests run from the repository root */
+    assert_int_equal(hx_host_read_file("sim/hexa-sim.ini", 0, &text, &len), 0);
+    hx_sim_default_config(&defaults);
+    char scratch[1024];
+    hx_ini_error ie = {0, NULL};
+    assert_int_equal(hx_ini_parse(text, len, scratch, sizeof scratch, shipped_key, NULL, &ie),
+                     0);
+    free(text);
+}
+
 static const struct CMUnitTest tests[] = {
     cmocka_unit_test(float_option_rejects_values_beyond_float),
     cmocka_unit_test(ini_floats_beyond_float),
@@ -367,6 +500,11 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(fault_node_names_its_line),
     cmocka_unit_test(substep_limit_names_line_and_key),
     cmocka_unit_test(defaults_and_shipped_values_pass),
+    cmocka_unit_test(fault_code_zero_rejected_missing_code_defaulted),
+    cmocka_unit_test(truth_name_has_one_slash),
+    cmocka_unit_test(step_of_too_many_substeps_rejected),
+    cmocka_unit_test(truth_csv_directory_rejected),
+    cmocka_unit_test(shipped_ini_is_the_defaults),
 };
 
 HX_TEST_MAIN("sim_config", tests)

@@ -617,6 +617,50 @@ static void encoder_counts_are_the_floor_of_the_motor_angle(void **state)
     hx_dyn_destroy(d);
 }
 
+/* 0x607D from the joint limits: -50 deg x 10 x 16384 / 360 = -22755.56
+ * counts, rounded down, and 80 deg: 36408.89, rounded up (the EDS's
+ * -22756 and 36409); with N = 50, -113777.78 and 182044.44. */
+static void position_limits_are_the_joint_limits_in_counts(void **state)
+{
+    (void)state;
+    hx_dyn_config c = isolated_config();
+    int32_t lo, hi;
+    for (int i = 0; i < NA; i++) {
+        hx_dyn_position_limits(&c, i, &lo, &hi);
+        assert_int_equal(lo, -22756);
+        assert_int_equal(hi, 36409);
+    }
+    /* at either end stop the encoder reports a count within them */
+    float th[NA];
+    for (int i = 0; i < NA; i++)
+        th[i] = i % 2 == 0 ? c.geometry.theta_min_rad[i] : c.geometry.theta_max_rad[i];
+    hx_dyn *d = make(&c);
+    assert_int_equal(hx_dyn_reset(d, th, NULL), HX_OK);
+    int32_t cnt[NA];
+    hx_dyn_encoder_counts(d, cnt);
+    for (int i = 0; i < NA; i++)
+        assert_int_equal(cnt[i], i % 2 == 0 ? -22756 : 36408);
+    hx_dyn_destroy(d);
+
+    c.gear_ratio = 50.0f;
+    hx_dyn_position_limits(&c, 0, &lo, &hi);
+    assert_int_equal(lo, -113778);
+    assert_int_equal(hi, 182045);
+    /* per arm, and an exact count is not rounded past: 0 rad is 0 */
+    c.gear_ratio = 1.0f;
+    c.encoder_counts_per_rev = 4096u;
+    c.geometry.theta_max_rad[3] = 0.0f;
+    hx_dyn_position_limits(&c, 3, &lo, &hi);
+    assert_int_equal(lo, -569); /* -50 deg x 4096 / 360 = -568.89 */
+    assert_int_equal(hi, 0);
+    /* beyond int32 (counts of 2^32 - 1 per turn, N = 10^6): saturated */
+    c.gear_ratio = 1e6f;
+    c.encoder_counts_per_rev = UINT32_MAX;
+    hx_dyn_position_limits(&c, 0, &lo, &hi);
+    assert_int_equal(lo, INT32_MIN);
+    assert_int_equal(hi, INT32_MAX);
+}
+
 /* ---- the paper's situation: PID on the encoders, plate off ------------- */
 
 static void pid_on_the_encoders_leaves_an_unseen_plate_error(void **state)
@@ -762,6 +806,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(torque_on_one_arm_alone_stays_assembled_and_comes_to_rest),
     cmocka_unit_test(plate_pose_is_the_forward_kinematics_of_the_arms),
     cmocka_unit_test(encoder_counts_are_the_floor_of_the_motor_angle),
+    cmocka_unit_test(position_limits_are_the_joint_limits_in_counts),
     cmocka_unit_test(pid_on_the_encoders_leaves_an_unseen_plate_error),
     cmocka_unit_test(same_seed_same_trace),
     cmocka_unit_test(bad_arguments_are_rejected),

@@ -1,17 +1,24 @@
 /* The simulator's ground truth in shared memory (sim/truth.h): a writer and
  * readers in this process on one POSIX shm object, the sequence lock's
  * odd/retry behaviour, and a concurrent writer thread whose samples carry
- * one counter in every field, so a torn copy shows as fields that disagree. */
+ * one counter in every field, so a torn copy shows as fields that disagree.
+ * Also the truth CSV (sim/truth_csv.h): renamed when whole, left as
+ * NAME.part when the rename fails. */
 #include "hx_test.h"
 
 #include "truth.h"
+#include "truth_csv.h"
 
 #include <errno.h>
 #include <fcntl.h>
 #include <pthread.h>
+#include <signal.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/mman.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 static void unique_name(char *buf, size_t n, const char *what)
@@ -166,6 +173,100 @@ static void foreign_objects_are_refused(void **state)
     assert_int_equal(hx_truth_writer_open(&w, "no-slash"), -EINVAL);
 }
 
+/* An object the writer cannot size is not left behind: a file size limit
+ * below the object's makes ftruncate() fail (EFBIG, SIGXFSZ ignored). */
+static void a_failed_open_leaves_no_object(void **state)
+{
+    (void)state;
+    char name[64];
+    unique_name(name, sizeof name, "fsize");
+    struct rlimit old, small;
+    assert_int_equal(getrlimit(RLIMIT_FSIZE, &old), 0);
+    small = old;
+    small.rlim_cur = 16;
+    void (*old_handler)(int) = signal(SIGXFSZ, SIG_IGN);
+    assert_int_equal(setrlimit(RLIMIT_FSIZE, &small), 0);
+    hx_truth_writer w;
+    int rc = hx_truth_writer_open(&w, name);
+    assert_int_equal(setrlimit(RLIMIT_FSIZE, &old), 0);
+    signal(SIGXFSZ, old_handler);
+    assert_int_equal(rc, -EFBIG);
+    int fd = shm_open(name, O_RDONLY, 0);
+    if (fd >= 0) {
+        close(fd);
+        shm_unlink(name);
+        fail_msg("%s left in /dev/shm after the failed open", name);
+    }
+    assert_int_equal(errno, ENOENT);
+}
+
+/* ---- the truth CSV ---- */
+
+static hx_truth_csv csv; /* over 1 MiB with its buffer: not on the stack */
+
+static bool exists(const char *path)
+{
+    struct stat st;
+    return stat(path, &st) == 0;
+}
+
+static void csv_renamed_when_whole(void **state)
+{
+    (void)state;
+    char dir[] = "/tmp/hx-test-truth-csv-XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char name[64], msg[HX_TRUTH_CSV_MSG_MAX];
+    snprintf(name, sizeof name, "%s/t.csv", dir);
+    assert_int_equal(hx_truth_csv_open(&csv, name, msg, sizeof msg), 0);
+    assert_true(exists(csv.part));
+    fputs("0,0.0\n", csv.f);
+    assert_int_equal(hx_truth_csv_close(&csv, true, msg, sizeof msg), 0);
+    assert_false(exists(csv.part));
+    FILE *f = fopen(name, "r");
+    assert_non_null(f);
+    char line[512];
+    assert_non_null(fgets(line, sizeof line, f));
+    assert_string_equal(line, "sync,sim_t_s,x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg,"
+                              "arm1_deg,arm2_deg,arm3_deg,arm4_deg,arm5_deg,arm6_deg,"
+                              "motor1_deg,motor2_deg,motor3_deg,motor4_deg,motor5_deg,"
+                              "motor6_deg,pose_valid\n");
+    assert_non_null(fgets(line, sizeof line, f));
+    assert_string_equal(line, "0,0.0\n");
+    fclose(f);
+    assert_int_equal(remove(name), 0);
+
+    /* not kept: removed, and nothing in its place */
+    assert_int_equal(hx_truth_csv_open(&csv, name, msg, sizeof msg), 0);
+    assert_int_equal(hx_truth_csv_close(&csv, false, msg, sizeof msg), 0);
+    assert_false(exists(csv.part));
+    assert_false(exists(name));
+    assert_int_equal(hx_truth_csv_close(&csv, true, msg, sizeof msg), 0); /* not open */
+    assert_int_equal(rmdir(dir), 0);
+}
+
+/* A directory made at the final name while the run went on: the rename
+ * fails, and the data stays in NAME.part, which the message names. */
+static void csv_left_as_part_when_the_rename_fails(void **state)
+{
+    (void)state;
+    char dir[] = "/tmp/hx-test-truth-csv-XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char name[64], msg[HX_TRUTH_CSV_MSG_MAX] = "";
+    snprintf(name, sizeof name, "%s/t.csv", dir);
+    assert_int_equal(hx_truth_csv_open(&csv, name, msg, sizeof msg), 0);
+    fputs("0,0.0\n", csv.f);
+    assert_int_equal(mkdir(name, 0700), 0);
+    assert_int_equal(hx_truth_csv_close(&csv, true, msg, sizeof msg), -1);
+    hx_assert_contains(msg, csv.part);
+    hx_assert_contains(msg, "left");
+    struct stat st;
+    assert_int_equal(stat(csv.part, &st), 0);
+    assert_true(st.st_size > 6);
+    assert_int_equal(remove(csv.part), 0);
+    assert_int_equal(rmdir(name), 0);
+    assert_int_equal(rmdir(dir), 0);
+}
+
 #define THREAD_SAMPLES 200000u
 
 typedef struct writer_arg {
@@ -225,6 +326,9 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(round_trip),
     cmocka_unit_test(odd_sequence_makes_the_reader_retry_then_give_up),
     cmocka_unit_test(foreign_objects_are_refused),
+    cmocka_unit_test(a_failed_open_leaves_no_object),
+    cmocka_unit_test(csv_renamed_when_whole),
+    cmocka_unit_test(csv_left_as_part_when_the_rename_fails),
     cmocka_unit_test(concurrent_reads_are_never_torn),
 };
 
