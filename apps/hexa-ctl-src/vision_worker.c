@@ -184,7 +184,7 @@ static int make_pipeline(ctl_vision *v, const ctl_config *cfg, char *msg, size_t
     vc.method = cfg->control == CTL_CONTROL_HYBRID_BFO ? HX_VISION_METHOD_BFO : HX_VISION_METHOD_RIGID;
     if (cfg->calib_path[0] != '\0') {
         char err[200];
-        if (hx_vision_calib_load(cfg->calib_path, &v->calib, err, sizeof err) != HX_OK) {
+        if (hx_vision_calib_load_mm(cfg->calib_path, &v->calib, err, sizeof err) != HX_OK) {
             snprintf(msg, msg_size, "[vision] calib: %s", err);
             return -1;
         }

@@ -169,7 +169,7 @@ int main(int argc, char **argv)
     static hx_vision_calib calib;
     if (calib_path != NULL) {
         char err[256];
-        int rc = hx_vision_calib_load(calib_path, &calib, err, sizeof err);
+        int rc = hx_vision_calib_load_mm(calib_path, &calib, err, sizeof err);
         if (rc != HX_OK) {
             fprintf(stderr, "hx-pose: %s\n", err);
             return 1;
@@ -221,7 +221,10 @@ int main(int argc, char **argv)
         static hx_vision_result r;
         rc = hx_vision_process(v, &f.left, &f.right, &r);
         if (rc != HX_OK) {
-            fprintf(stderr, "hx-pose: frame %llu: %s\n", (unsigned long long)f.sequence, r.reason);
+            const char *lname = "?", *rname = "?";
+            hx_camera_files_names(&cam, f.sequence, &lname, &rname);
+            fprintf(stderr, "hx-pose: frame %llu (%s, %s): %s\n", (unsigned long long)f.sequence,
+                    lname, rname, r.reason);
             status = 1;
             break;
         }

@@ -72,7 +72,7 @@ hx_vision_calib_config hx_vision_calib_default_config(void)
     memset(&c, 0, sizeof c);
     c.board_cols = 9;
     c.board_rows = 6;
-    c.square_mm = 1.0;
+    c.square_mm = 0.0;
     c.alpha = 0.0;
     c.fix_k3 = 1;
     c.fix_intrinsic = 0;
@@ -171,13 +171,13 @@ int hx_vision_calibrate_stereo(const hx_vision_calib_config *cfg,
         return HX_EINVAL;
     }
     if (cfg->board_cols < 2 || cfg->board_rows < 2 || cfg->board_cols == cfg->board_rows ||
-        !(cfg->square_mm > 0.0) || !isfinite(cfg->square_mm) ||
+        !(cfg->square_mm >= 0.0) || !isfinite(cfg->square_mm) ||
         !(cfg->alpha == -1.0 || (cfg->alpha >= 0.0 && cfg->alpha <= 1.0))) {
         /* A square board (cols == rows) has no unique corner order, so the
          * views of the two cameras could be matched rotated by 90 degrees. */
         say(err, err_size,
             "calibrate: bad settings (board %dx%d must be at least 2x2 and not square, "
-            "square size %g must be > 0, alpha %g must be -1 or in [0, 1])",
+            "square size %g must be > 0 mm or 0 if unknown, alpha %g must be -1 or in [0, 1])",
             cfg->board_cols, cfg->board_rows, cfg->square_mm, cfg->alpha);
         return HX_EINVAL;
     }
@@ -246,7 +246,12 @@ int hx_vision_calibrate_stereo(const hx_vision_calib_config *cfg,
     }
     if (rc == HX_OK) {
         memset(out, 0, sizeof *out);
-        rc = hx_calib_cv_calibrate(cfg, cl, cr, k, w0, h0, out, err, err_size);
+        /* a square of unknown size is the unit of length */
+        hx_vision_calib_config board = *cfg;
+        if (cfg->square_mm == 0.0)
+            board.square_mm = 1.0;
+        out->length_unit = cfg->square_mm > 0.0 ? HX_VISION_LENGTH_MM : HX_VISION_LENGTH_SQUARES;
+        rc = hx_calib_cv_calibrate(&board, cl, cr, k, w0, h0, out, err, err_size);
     }
     if (rc == HX_OK) {
         /* The epipolar error on the lens-corrected corners, from F alone. */
@@ -332,9 +337,13 @@ int hx_vision_calib_load(const char *path, hx_vision_calib *out, char *err, size
     }
     hx_vision_calib c;
     memset(&c, 0, sizeof c);
-    int rc = hx_calib_cv_read(path, &c, err, err_size);
+    bool unit_given = false;
+    int rc = hx_calib_cv_read(path, &c, &unit_given, err, err_size);
     if (rc != HX_OK)
         return rc;
+    /* Before length_unit, hx-calib's help said "--square-mm 1 if unknown". */
+    if (!unit_given)
+        c.length_unit = c.square_mm == 1.0 ? HX_VISION_LENGTH_SQUARES : HX_VISION_LENGTH_MM;
     rc = hx_vision_calib_rig(&c, &c.rig);
     if (rc != HX_OK) {
         say(err, err_size,
@@ -342,6 +351,23 @@ int hx_vision_calib_load(const char *path, hx_vision_calib *out, char *err, size
             "(P2[0][3] = -fx * baseline, P2[1][3] = 0, same fy and cy): %s",
             path, hx_status_str(rc));
         return HX_EDEGENERATE;
+    }
+    *out = c;
+    return HX_OK;
+}
+
+int hx_vision_calib_load_mm(const char *path, hx_vision_calib *out, char *err, size_t err_size)
+{
+    hx_vision_calib c;
+    int rc = hx_vision_calib_load(path, &c, err, err_size);
+    if (rc != HX_OK)
+        return rc;
+    if (c.length_unit != HX_VISION_LENGTH_MM) {
+        say(err, err_size,
+            "%s: lengths are in board squares, not mm: calibrate again with hx-calib "
+            "--square-mm S (the square's side, mm)",
+            path);
+        return HX_CALIB_EUNIT;
     }
     *out = c;
     return HX_OK;

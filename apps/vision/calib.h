@@ -8,13 +8,19 @@
  * (findChessboardCorners, then cornerSubPix), calibrateCamera per camera,
  * stereoCalibrate from those intrinsics, stereoRectify with
  * CALIB_ZERO_DISPARITY so that both rectified principal points share one u
- * (the paper's disparity u_l - u_r).  The result is stored as an OpenCV
- * FileStorage YAML file whose keys are those of OpenCV's stereo_calib sample
- * (K1 D1 K2 D2 R T E F R1 R2 P1 P2 Q) plus image_width, image_height,
- * square_mm, rms_px and epipolar_px.
+ * (the paper's disparity u_l - u_r).  The result is stored as one OpenCV
+ * FileStorage YAML file with the keys image_width image_height square_mm
+ * length_unit K1 D1 K2 D2 R T E F R1 R2 P1 P2 Q rms_px epipolar_px (see
+ * hx_vision_calib_load() for which are required).  The names follow OpenCV's
+ * stereo_calib sample where it has them, but its files are not read as they
+ * are: it writes two (intrinsics.yml with M1 D1 M2 D2, extrinsics.yml with
+ * R T R1 R2 P1 P2 Q), calls the camera matrices M1 M2, and has no E, F or
+ * image size.
  *
- * Lengths are in the unit of the board square (square_mm, so mm when the
- * square is given in mm); pixels are px.  Matrices are row-major doubles.
+ * Lengths (T, the baseline, P2, Q) are in mm when the board's square size
+ * was given in mm, else in board squares (length_unit, hx_vision_length_unit);
+ * a program that measures in mm loads with hx_vision_calib_load_mm(), which
+ * refuses the latter.  Pixels are px.  Matrices are row-major doubles.
  * Functions that can fail return HX_OK or a negative hx_status and, when
  * err is not NULL, write a message into err that names the file, the image
  * or the key at fault.
@@ -42,8 +48,15 @@ enum hx_vision_calib_status {
     HX_CALIB_EIO = -64,     /**< a file cannot be read, parsed or written */
     HX_CALIB_ENOBOARD = -65,/**< the board is not in an image, or too few pairs show it */
     HX_CALIB_EKEY = -66,    /**< a key is missing from a calibration file */
-    HX_CALIB_ESIZE = -67    /**< images of different sizes, or a matrix of the wrong size */
+    HX_CALIB_ESIZE = -67,   /**< images of different sizes, or a matrix of the wrong size */
+    HX_CALIB_EUNIT = -68    /**< the lengths are in board squares where mm are needed */
 };
+
+/** What a calibration's lengths are measured in. */
+typedef enum hx_vision_length_unit {
+    HX_VISION_LENGTH_MM = 0,     /**< mm: the board's square size was given in mm */
+    HX_VISION_LENGTH_SQUARES = 1 /**< board squares: the square size was not known */
+} hx_vision_length_unit;
 
 /** Most distortion coefficients OpenCV uses (k1 k2 p1 p2 k3 k4 k5 k6 s1..s4 tx ty). */
 #define HX_VISION_MAX_DIST 14
@@ -57,12 +70,13 @@ typedef enum hx_vision_side {
 /** A calibrated stereo pair, as stored in the YAML file. */
 typedef struct hx_vision_calib {
     int image_width, image_height; /**< px */
-    double square_mm;     /**< board square the lengths are measured in; 1 = "unit" */
+    double square_mm;     /**< side of the board square, mm; 1 with HX_VISION_LENGTH_SQUARES */
+    hx_vision_length_unit length_unit; /**< the unit of T, the baseline, P2 and Q */
     double K[2][9];       /**< camera matrices, [HX_VISION_LEFT] is K1 */
     double D[2][HX_VISION_MAX_DIST]; /**< distortion, OpenCV order */
     int n_dist[2];        /**< how many of D are used: 4, 5, 8, 12 or 14 */
     double R[9];          /**< rotation left camera -> right camera: x_r = R x_l + T */
-    double T[3];          /**< translation, square_mm units */
+    double T[3];          /**< translation, length_unit */
     double E[9], F[9];    /**< essential and fundamental matrices (x_rᵀ F x_l = 0) */
     double Rr[2][9];      /**< rectifying rotations R1, R2 */
     double P[2][12];      /**< rectified projections P1, P2 (3x4) */
@@ -76,7 +90,10 @@ typedef struct hx_vision_calib {
 typedef struct hx_vision_calib_config {
     int board_cols;      /**< inner corners along a row; default 9 */
     int board_rows;      /**< inner corners along a column; default 6 */
-    double square_mm;    /**< square side, mm (or any unit); default 1 */
+    /** side of one square, mm; 0 (the default) when it is not known: the
+     *  board is then measured in squares, and so is the result
+     *  (HX_VISION_LENGTH_SQUARES) */
+    double square_mm;
     /** stereoRectify's free scaling: 0 keeps only valid pixels (zoomed in),
      *  1 keeps every source pixel (black borders), -1 OpenCV's default.
      *  Default 0: the tracked plate is in the middle of the image, and no
@@ -180,7 +197,7 @@ int hx_vision_rectify_points(const hx_vision_calib *calib, hx_vision_side side,
 
 /**
  * @brief The rig of lib/stereo from P1 and P2: fx fy cx cy from P1,
- *        cx_right from P2, baseline -P2[0][3]/P2[0][0] (in square_mm units).
+ *        cx_right from P2, baseline -P2[0][3]/P2[0][0] (in calib->length_unit).
  * @retval HX_OK, or as hx_stereo_check_rig() when P1/P2 are not a rectified rig
  */
 int hx_vision_calib_rig(const hx_vision_calib *calib, hx_stereo_rig *rig);
@@ -205,18 +222,35 @@ int hx_vision_calib_write(hx_host_out *o, const hx_vision_calib *calib, char *er
                           size_t err_size);
 
 /**
- * @brief Read a calibration written by hx_vision_calib_save() (or by OpenCV's
- *        stereo_calib sample, whose intrinsics/extrinsics keys are the same),
- *        and derive calib->rig from it.
+ * @brief Read a calibration written by hx_vision_calib_save(), and derive
+ *        calib->rig from it.
+ *
+ * Required: image_width image_height K1 D1 K2 D2 R T E F R1 R2 P1 P2 Q, each
+ * matrix of the shape hx_vision_calib_save() writes (D1, D2 a row or a
+ * column of 4, 5, 8, 12 or 14).  Optional: rms_px and epipolar_px (NaN when
+ * absent), square_mm (1), and length_unit, "mm" or "squares".  A file
+ * without length_unit (hx-calib before it wrote one, when "--square-mm 1"
+ * stood for an unknown square size) is taken as in squares if its
+ * square_mm is 1 or absent, as in mm otherwise.
  * @retval HX_OK        out written
  * @retval HX_EINVAL    a pointer is NULL
- * @retval HX_CALIB_EIO  the file cannot be opened or parsed (err names it)
+ * @retval HX_CALIB_EIO  the file cannot be opened or parsed, or a value is
+ *                       not of its kind (err names the file and the key)
  * @retval HX_CALIB_EKEY a key is missing (err names the file and the key)
  * @retval HX_CALIB_ESIZE a matrix has the wrong size (err names it)
  * @retval HX_EDEGENERATE P1/P2 do not describe a usable rectified rig
  */
 int hx_vision_calib_load(const char *path, hx_vision_calib *out,
                          char *err, size_t err_size);
+
+/**
+ * @brief hx_vision_calib_load() for a program that measures in mm (hx-pose,
+ *        hexa-ctl): a calibration in board squares is refused, err naming
+ *        the file and saying how to make one in mm.
+ * @retval as hx_vision_calib_load(), or HX_CALIB_EUNIT
+ */
+int hx_vision_calib_load_mm(const char *path, hx_vision_calib *out,
+                            char *err, size_t err_size);
 
 /**
  * @brief The camera->robot transform from points known in both frames:

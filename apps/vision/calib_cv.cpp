@@ -227,9 +227,10 @@ extern "C" int hx_calib_cv_yaml(const hx_vision_calib *c, char **text, char *err
         cv::FileStorage fs(".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY |
                                         cv::FileStorage::FORMAT_YAML);
         fs.writeComment("hexavis stereo calibration. x_r = R x_l + T; "
-                        "lengths in units of square_mm; rectified with CALIB_ZERO_DISPARITY.");
+                        "lengths in length_unit; rectified with CALIB_ZERO_DISPARITY.");
         fs << "image_width" << c->image_width << "image_height" << c->image_height;
         fs << "square_mm" << c->square_mm;
+        fs << "length_unit" << (c->length_unit == HX_VISION_LENGTH_MM ? "mm" : "squares");
         fs << "K1" << mat_of(c->K[0], 3, 3) << "D1" << mat_of(c->D[0], 1, c->n_dist[0]);
         fs << "K2" << mat_of(c->K[1], 3, 3) << "D2" << mat_of(c->D[1], 1, c->n_dist[1]);
         fs << "R" << mat_of(c->R, 3, 3) << "T" << mat_of(c->T, 3, 1);
@@ -255,15 +256,15 @@ extern "C" int hx_calib_cv_yaml(const hx_vision_calib *c, char **text, char *err
 
 namespace {
 
-int read_mat(const cv::FileStorage &fs, const char *path, const char *key, int rows,
-             int cols_min, int cols_max, double *a, int *count, char *err, size_t err_size)
+// The matrix under key into m: HX_OK, or why not in err.
+int read_node(const cv::FileStorage &fs, const char *path, const char *key, cv::Mat &m,
+              char *err, size_t err_size)
 {
     cv::FileNode node = fs[key];
     if (node.empty() || node.isNone()) {
         say(err, err_size, "%s: key '%s' is missing", path, key);
         return HX_CALIB_EKEY;
     }
-    cv::Mat m;
     try {
         node >> m;
     } catch (const cv::Exception &) {
@@ -273,19 +274,47 @@ int read_mat(const cv::FileStorage &fs, const char *path, const char *key, int r
         say(err, err_size, "%s: key '%s' is not a matrix", path, key);
         return HX_CALIB_EIO;
     }
-    int total = (int)m.total();
-    // D may be stored as a row or a column; every other matrix has one shape.
-    bool ok = count != nullptr ? (m.rows == 1 || m.cols == 1) && total >= cols_min &&
-                                     total <= cols_max
-                               : m.rows == rows && m.cols >= cols_min && m.cols <= cols_max;
-    if (!ok) {
+    return HX_OK;
+}
+
+int read_mat(const cv::FileStorage &fs, const char *path, const char *key, int rows, int cols,
+             double *a, char *err, size_t err_size)
+{
+    cv::Mat m;
+    int rc = read_node(fs, path, key, m, err, err_size);
+    if (rc != HX_OK)
+        return rc;
+    if (m.rows != rows || m.cols != cols) {
         say(err, err_size, "%s: key '%s' is %dx%d, expected %dx%d", path, key, m.rows, m.cols,
-            rows, cols_max);
+            rows, cols);
         return HX_CALIB_ESIZE;
     }
-    copy_out(m, a, total);
-    if (count != nullptr)
-        *count = total;
+    copy_out(m, a, rows * cols);
+    return HX_OK;
+}
+
+// Distortion coefficients, a row or a column of a length one of OpenCV's
+// lens models has (undistortPoints asserts on any other, frame after frame).
+int read_dist(const cv::FileStorage &fs, const char *path, const char *key, double *a,
+              int *count, char *err, size_t err_size)
+{
+    cv::Mat m;
+    int rc = read_node(fs, path, key, m, err, err_size);
+    if (rc != HX_OK)
+        return rc;
+    const int n = (int)m.total();
+    if (m.rows != 1 && m.cols != 1) {
+        say(err, err_size, "%s: key '%s' is %dx%d, expected a row or a column", path, key,
+            m.rows, m.cols);
+        return HX_CALIB_ESIZE;
+    }
+    if (n != 4 && n != 5 && n != 8 && n != 12 && n != 14) {
+        say(err, err_size, "%s: key '%s' has %d coefficients, expected 4, 5, 8, 12 or 14", path,
+            key, n);
+        return HX_CALIB_ESIZE;
+    }
+    copy_out(m, a, n);
+    *count = n;
     return HX_OK;
 }
 
@@ -309,8 +338,8 @@ int read_num(const cv::FileStorage &fs, const char *path, const char *key, bool 
 
 } // namespace
 
-extern "C" int hx_calib_cv_read(const char *path, hx_vision_calib *c, char *err,
-                                size_t err_size)
+extern "C" int hx_calib_cv_read(const char *path, hx_vision_calib *c, bool *unit_given,
+                                char *err, size_t err_size)
 {
     if (!readable(path, err, err_size))
         return HX_CALIB_EIO;
@@ -335,23 +364,32 @@ extern "C" int hx_calib_cv_read(const char *path, hx_vision_calib *c, char *err,
         (rc = read_num(fs, path, "rms_px", false, &c->rms_px, err, err_size)) != HX_OK ||
         (rc = read_num(fs, path, "epipolar_px", false, &c->epipolar_px, err, err_size)) !=
             HX_OK ||
-        (rc = read_mat(fs, path, "K1", 3, 3, 3, c->K[0], nullptr, err, err_size)) != HX_OK ||
-        (rc = read_mat(fs, path, "D1", 1, 4, HX_VISION_MAX_DIST, c->D[0], &c->n_dist[0], err,
-                       err_size)) != HX_OK ||
-        (rc = read_mat(fs, path, "K2", 3, 3, 3, c->K[1], nullptr, err, err_size)) != HX_OK ||
-        (rc = read_mat(fs, path, "D2", 1, 4, HX_VISION_MAX_DIST, c->D[1], &c->n_dist[1], err,
-                       err_size)) != HX_OK ||
-        (rc = read_mat(fs, path, "R", 3, 3, 3, c->R, nullptr, err, err_size)) != HX_OK ||
-        (rc = read_mat(fs, path, "T", 3, 1, 1, c->T, nullptr, err, err_size)) != HX_OK ||
-        (rc = read_mat(fs, path, "E", 3, 3, 3, c->E, nullptr, err, err_size)) != HX_OK ||
-        (rc = read_mat(fs, path, "F", 3, 3, 3, c->F, nullptr, err, err_size)) != HX_OK ||
-        (rc = read_mat(fs, path, "R1", 3, 3, 3, c->Rr[0], nullptr, err, err_size)) != HX_OK ||
-        (rc = read_mat(fs, path, "R2", 3, 3, 3, c->Rr[1], nullptr, err, err_size)) != HX_OK ||
-        (rc = read_mat(fs, path, "P1", 3, 4, 4, c->P[0], nullptr, err, err_size)) != HX_OK ||
-        (rc = read_mat(fs, path, "P2", 3, 4, 4, c->P[1], nullptr, err, err_size)) != HX_OK ||
-        (rc = read_mat(fs, path, "Q", 4, 4, 4, c->Q, nullptr, err, err_size)) != HX_OK)
+        (rc = read_mat(fs, path, "K1", 3, 3, c->K[0], err, err_size)) != HX_OK ||
+        (rc = read_dist(fs, path, "D1", c->D[0], &c->n_dist[0], err, err_size)) != HX_OK ||
+        (rc = read_mat(fs, path, "K2", 3, 3, c->K[1], err, err_size)) != HX_OK ||
+        (rc = read_dist(fs, path, "D2", c->D[1], &c->n_dist[1], err, err_size)) != HX_OK ||
+        (rc = read_mat(fs, path, "R", 3, 3, c->R, err, err_size)) != HX_OK ||
+        (rc = read_mat(fs, path, "T", 3, 1, c->T, err, err_size)) != HX_OK ||
+        (rc = read_mat(fs, path, "E", 3, 3, c->E, err, err_size)) != HX_OK ||
+        (rc = read_mat(fs, path, "F", 3, 3, c->F, err, err_size)) != HX_OK ||
+        (rc = read_mat(fs, path, "R1", 3, 3, c->Rr[0], err, err_size)) != HX_OK ||
+        (rc = read_mat(fs, path, "R2", 3, 3, c->Rr[1], err, err_size)) != HX_OK ||
+        (rc = read_mat(fs, path, "P1", 3, 4, c->P[0], err, err_size)) != HX_OK ||
+        (rc = read_mat(fs, path, "P2", 3, 4, c->P[1], err, err_size)) != HX_OK ||
+        (rc = read_mat(fs, path, "Q", 4, 4, c->Q, err, err_size)) != HX_OK)
         return rc;
-    // The sample's D is 1x5 or 1x8; a D with an unused count stays zero-padded.
+    cv::FileNode unit = fs["length_unit"];
+    *unit_given = !unit.empty() && !unit.isNone();
+    if (*unit_given) {
+        const std::string u = unit.isString() ? (std::string)unit : std::string();
+        if (u != "mm" && u != "squares") {
+            say(err, err_size, "%s: key 'length_unit' is %s%s%s, expected mm or squares", path,
+                unit.isString() ? "'" : "not a word", u.c_str(), unit.isString() ? "'" : "");
+            return HX_CALIB_EIO;
+        }
+        c->length_unit = u == "mm" ? HX_VISION_LENGTH_MM : HX_VISION_LENGTH_SQUARES;
+    }
+    // A D of fewer than HX_VISION_MAX_DIST coefficients is zero-padded.
     for (int s = 0; s < 2; s++)
         for (int i = c->n_dist[s]; i < HX_VISION_MAX_DIST; i++)
             c->D[s][i] = 0.0;

@@ -7,6 +7,8 @@
 
 #include "calib.h"
 
+#include <stdbool.h>
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -29,9 +31,11 @@ int hx_calib_cv_undistort(const double K[9], const double *D, int n_dist,
                           size_t n, float *out_px);
 
 /* The FileStorage YAML of a calibration, in a new NUL-terminated heap
- * buffer (the caller frees it), and its read (without the rig). */
+ * buffer (the caller frees it), and its read (without the rig; *unit_given
+ * says whether the file had length_unit, calib->length_unit is set only
+ * then). */
 int hx_calib_cv_yaml(const hx_vision_calib *calib, char **text, char *err, size_t err_size);
-int hx_calib_cv_read(const char *path, hx_vision_calib *calib, char *err,
+int hx_calib_cv_read(const char *path, hx_vision_calib *calib, bool *unit_given, char *err,
                      size_t err_size);
 
 #ifdef __cplusplus

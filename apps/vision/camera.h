@@ -40,6 +40,16 @@ void hx_camera_files_init(hx_camera_files *dev);
 /** @brief Number of pairs of the open sequence, 0 when closed. */
 size_t hx_camera_files_count(const hx_camera_files *dev);
 
+/**
+ * @brief The two files of pair sequence (the hx_stereo_frame.sequence of a
+ *        grab), for a message about that frame; valid until close.
+ * @retval 0       *left and *right set
+ * @retval -EBADF  closed (or a failed open)
+ * @retval -ERANGE no such pair
+ */
+int hx_camera_files_names(const hx_camera_files *dev, uint64_t sequence, const char **left,
+                          const char **right);
+
 /** @brief Settings of the VideoCapture driver. */
 typedef struct hx_camera_cv_config {
     uint32_t width_px;  /**< requested frame width, 0 = the device's default */

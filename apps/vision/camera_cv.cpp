@@ -419,6 +419,19 @@ extern "C" size_t hx_camera_files_count(const hx_camera_files *dev)
     return s != NULL ? s->left.size() : 0u;
 }
 
+extern "C" int hx_camera_files_names(const hx_camera_files *dev, uint64_t sequence,
+                                     const char **left, const char **right)
+{
+    const files_state *s = (const files_state *)dev->impl;
+    if (s == NULL || s->left.empty())
+        return -EBADF;
+    if (sequence >= s->left.size())
+        return -ERANGE;
+    *left = s->left[sequence].c_str();
+    *right = s->right[sequence].c_str();
+    return 0;
+}
+
 extern "C" void hx_camera_cv_init(hx_camera_cv *dev, const hx_camera_cv_config *cfg)
 {
     dev->dev.ops = &cv_ops;

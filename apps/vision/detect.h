@@ -112,7 +112,8 @@ typedef struct hx_detect_config {
     float max_colour_overlap; /**< fraction of a candidate in another colour's mask, default 0.3 */
     float border_margin_px;   /**< a candidate this near the border is rejected, px, default 1 */
     int open_kernel_px;       /**< morphology kernel size, px, odd, 0 = none; default 3 */
-    /** tags: the tag36h11 ID of each marker, hx_marker_id order; default 0..3 */
+    /** tags: the tag36h11 ID of each marker, hx_marker_id order, each its
+     *  own; default 0..3 */
     int tag_id[HX_MARKER_COUNT];
     int max_hamming;           /**< bits corrected, 0..2, default 1 */
     float min_decision_margin; /**< AprilTag's decision margin, default 30 */
@@ -149,7 +150,8 @@ typedef struct hx_detector hx_detector;
 /**
  * @brief Make a detector.
  * @retval HX_OK     *out set; free it with hx_detector_destroy()
- * @retval HX_EINVAL a pointer is NULL or a setting is out of its range
+ * @retval HX_EINVAL a pointer is NULL, a setting is out of its range, or
+ *                   settings cannot go together (hx_detect_config_check())
  * @retval HX_ENONFINITE a float setting is NaN or infinite
  * @retval HX_ENOSPC out of memory
  */
@@ -215,7 +217,8 @@ int hx_detect_config_load(hx_detect_config *cfg, const char *text, size_t len,
 /**
  * @brief The settings that are each in range but cannot go together, as
  *        hx_detector_create() refuses them, named: min_area_px above
- *        max_area_px, an even open_kernel_px, an empty s or v range.
+ *        max_area_px, an even open_kernel_px, an empty s or v range, two
+ *        markers with one tag_id (whatever the kind: --markers may change it).
  * @param name the file name used in msg ("name: [detect] ...")
  * @retval HX_OK     none
  * @retval HX_EINVAL one, named in msg
@@ -230,13 +233,17 @@ typedef int (*hx_vision_ini_setter)(void *cfg, const char *section, const char *
 
 /**
  * @brief The INI reading behind hx_detect_config_load() and
- *        hx_vision_config_load(): every key of text through set(cfg, ...).
+ *        hx_vision_config_load(): every key of text through set(cfg, ...),
+ *        then hx_detect_config_check() of detect, naming the line of a
+ *        tag_id that clashes ("name:line: [marker.red] tag_id = 0 is
+ *        [marker.blue]'s too ...").
+ * @param detect the detection settings within cfg
  * @param unknown_section the reason put in msg for a section set() returns 1 for
- * @return as hx_detect_config_load() (HX_EINVAL also for a NULL set or cfg)
+ * @return as hx_detect_config_load() (HX_EINVAL also for a NULL set, cfg or detect)
  */
-int hx_vision_ini_load(hx_vision_ini_setter set, void *cfg, const char *unknown_section,
-                       const char *text, size_t len, const char *name, char *msg,
-                       size_t msg_size);
+int hx_vision_ini_load(hx_vision_ini_setter set, void *cfg, const hx_detect_config *detect,
+                       const char *unknown_section, const char *text, size_t len,
+                       const char *name, char *msg, size_t msg_size);
 
 #ifdef __cplusplus
 }

@@ -89,6 +89,17 @@ static int set_int(int *dst, const char *value, int lo, int hi, const char **why
     return HX_OK;
 }
 
+/* The hx_marker_id of "marker.<colour>", or -1. */
+static int marker_of_section(const char *section)
+{
+    if (strncmp(section, "marker.", 7) != 0)
+        return -1;
+    for (int i = 0; i < HX_MARKER_COUNT; i++)
+        if (strcmp(section + 7, marker_names[i]) == 0)
+            return i;
+    return -1;
+}
+
 int hx_detect_config_set(hx_detect_config *cfg, const char *section, const char *key,
                          const char *value, const char **why)
 {
@@ -101,10 +112,7 @@ int hx_detect_config_set(hx_detect_config *cfg, const char *section, const char 
         return HX_EINVAL;
     }
     if (strncmp(section, "marker.", 7) == 0) {
-        int id = -1;
-        for (int i = 0; i < HX_MARKER_COUNT; i++)
-            if (strcmp(section + 7, marker_names[i]) == 0)
-                id = i;
+        int id = marker_of_section(section);
         if (id < 0) {
             *why = "unknown marker: expected marker.blue, .red, .yellow or .green";
             return HX_EINVAL;
@@ -149,50 +157,10 @@ int hx_detect_config_set(hx_detect_config *cfg, const char *section, const char 
     return HX_EINVAL;
 }
 
-typedef struct load_ctx {
-    hx_vision_ini_setter set;
-    void *cfg;
-    const char *unknown_section;
-    const char *why;
-} load_ctx;
-
-static int load_key(void *vctx, const char *section, const char *key, const char *value,
-                    unsigned line)
-{
-    load_ctx *ctx = vctx;
-    (void)line;
-    int rc = ctx->set(ctx->cfg, section, key, value, &ctx->why);
-    if (rc == 1) {
-        ctx->why = ctx->unknown_section;
-        return HX_EINVAL;
-    }
-    return rc;
-}
-
-int hx_vision_ini_load(hx_vision_ini_setter set, void *cfg, const char *unknown_section,
-                       const char *text, size_t len, const char *name, char *msg,
-                       size_t msg_size)
-{
-    char scratch[1100];
-    load_ctx ctx = {set, cfg, unknown_section, NULL};
-    hx_ini_error err = {0, NULL};
-    if (set == NULL || cfg == NULL || text == NULL)
-        return HX_EINVAL;
-    int rc = hx_ini_parse(text, len, scratch, sizeof scratch, load_key, &ctx, &err);
-    if (rc != HX_OK && msg != NULL && msg_size > 0u)
-        snprintf(msg, msg_size, "%s:%u: %s", name != NULL ? name : "<text>", err.line,
-                 ctx.why != NULL ? ctx.why : (err.what != NULL ? err.what : hx_status_str(rc)));
-    return rc;
-}
-
-static int set_detect(void *cfg, const char *section, const char *key, const char *value,
-                      const char **why)
-{
-    return hx_detect_config_set(cfg, section, key, value, why);
-}
-
-int hx_detect_config_check(const hx_detect_config *d, const char *name, char *msg,
-                           size_t msg_size)
+/* hx_detect_config_check(), with the line each marker's tag_id was read
+ * from (0: not read, its default) when the settings came from a file. */
+static int check(const hx_detect_config *d, const char *name,
+                 const unsigned tag_line[HX_MARKER_COUNT], char *msg, size_t msg_size)
 {
     if (name == NULL)
         name = "<text>";
@@ -218,14 +186,87 @@ int hx_detect_config_check(const hx_detect_config *d, const char *name, char *ms
             return HX_EINVAL;
         }
     }
+    /* A tag found is given to one marker only: the other would be "missing". */
+    for (int i = 0; i < HX_MARKER_COUNT; i++)
+        for (int j = i + 1; j < HX_MARKER_COUNT; j++) {
+            if (d->tag_id[i] != d->tag_id[j])
+                continue;
+            /* the line that made the clash: the later of the two */
+            const int late = tag_line[j] >= tag_line[i] ? j : i, early = late == j ? i : j;
+            if (tag_line[late] == 0u)
+                snprintf(msg, msg_size, "%s: [marker.%s] and [marker.%s] have the same tag_id "
+                                        "%d: each marker needs a tag of its own",
+                         name, hx_marker_name(i), hx_marker_name(j), d->tag_id[i]);
+            else
+                snprintf(msg, msg_size, "%s:%u: [marker.%s] tag_id = %d is [marker.%s]'s too%s: "
+                                        "each marker needs a tag of its own",
+                         name, tag_line[late], hx_marker_name(late), d->tag_id[i],
+                         hx_marker_name(early), tag_line[early] == 0u ? " (its default)" : "");
+            return HX_EINVAL;
+        }
     return HX_OK;
+}
+
+int hx_detect_config_check(const hx_detect_config *d, const char *name, char *msg,
+                           size_t msg_size)
+{
+    static const unsigned no_lines[HX_MARKER_COUNT];
+    return check(d, name, no_lines, msg, msg_size);
+}
+
+typedef struct load_ctx {
+    hx_vision_ini_setter set;
+    void *cfg;
+    const char *unknown_section;
+    const char *why;
+    unsigned tag_line[HX_MARKER_COUNT];
+} load_ctx;
+
+static int load_key(void *vctx, const char *section, const char *key, const char *value,
+                    unsigned line)
+{
+    load_ctx *ctx = vctx;
+    int rc = ctx->set(ctx->cfg, section, key, value, &ctx->why);
+    if (rc == 1) {
+        ctx->why = ctx->unknown_section;
+        return HX_EINVAL;
+    }
+    int id;
+    if (rc == HX_OK && strcmp(key, "tag_id") == 0 && (id = marker_of_section(section)) >= 0)
+        ctx->tag_line[id] = line;
+    return rc;
+}
+
+int hx_vision_ini_load(hx_vision_ini_setter set, void *cfg, const hx_detect_config *detect,
+                       const char *unknown_section, const char *text, size_t len,
+                       const char *name, char *msg, size_t msg_size)
+{
+    char scratch[1100];
+    load_ctx ctx = {set, cfg, unknown_section, NULL, {0}};
+    hx_ini_error err = {0, NULL};
+    if (set == NULL || cfg == NULL || detect == NULL || text == NULL)
+        return HX_EINVAL;
+    int rc = hx_ini_parse(text, len, scratch, sizeof scratch, load_key, &ctx, &err);
+    if (rc != HX_OK) {
+        if (msg != NULL && msg_size > 0u)
+            snprintf(msg, msg_size, "%s:%u: %s", name != NULL ? name : "<text>", err.line,
+                     ctx.why != NULL ? ctx.why
+                                     : (err.what != NULL ? err.what : hx_status_str(rc)));
+        return rc;
+    }
+    return check(detect, name, ctx.tag_line, msg, msg_size);
+}
+
+static int set_detect(void *cfg, const char *section, const char *key, const char *value,
+                      const char **why)
+{
+    return hx_detect_config_set(cfg, section, key, value, why);
 }
 
 int hx_detect_config_load(hx_detect_config *cfg, const char *text, size_t len,
                           const char *name, char *msg, size_t msg_size)
 {
-    int rc = hx_vision_ini_load(set_detect, cfg,
-                                "unknown section: expected [detect] or [marker.<colour>]", text,
-                                len, name, msg, msg_size);
-    return rc == HX_OK ? hx_detect_config_check(cfg, name, msg, msg_size) : rc;
+    return hx_vision_ini_load(set_detect, cfg, cfg,
+                              "unknown section: expected [detect] or [marker.<colour>]", text,
+                              len, name, msg, msg_size);
 }

@@ -98,6 +98,9 @@ int check_config(const hx_detect_config *c)
             return HX_EINVAL;
         if (c->tag_id[i] < 0)
             return HX_EINVAL;
+        for (int j = 0; j < i; j++)
+            if (c->tag_id[j] == c->tag_id[i])
+                return HX_EINVAL;
     }
     return HX_OK;
 }
@@ -453,8 +456,6 @@ void detect_colour(hx_detector *d, const cv::Mat &bgr, hx_detect_result *out)
         m.contrast = c.contrast;
         if (good.size() > 1) {
             m.status = HX_DETECT_DUPLICATE;
-            set_reason(m, "%.0f candidates, e.g. at (%.1f, %.1f)", (double)good.size(), (double)good[1].u,
-                       (double)good[1].v);
             std::snprintf(m.reason, sizeof m.reason, "%zu candidates, at (%.1f, %.1f) and (%.1f, %.1f)",
                           good.size(), (double)good[0].u, (double)good[0].v, (double)good[1].u,
                           (double)good[1].v);

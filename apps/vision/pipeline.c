@@ -55,7 +55,9 @@ int hx_vision_create(const hx_vision_config *cfg, hx_vision **out)
         return HX_EINVAL;
     if (!isfinite(cfg->max_row_diff_px))
         return HX_ENONFINITE;
-    if (!(cfg->max_row_diff_px > 0.0f) || (int)cfg->method < 0 || cfg->method > HX_VISION_METHOD_RIGID)
+    /* every length downstream (layout, rigid fit, pose) is in mm */
+    if (!(cfg->max_row_diff_px > 0.0f) || (int)cfg->method < 0 || cfg->method > HX_VISION_METHOD_RIGID ||
+        (cfg->calib != NULL && cfg->calib->length_unit != HX_VISION_LENGTH_MM))
         return HX_EINVAL;
     hx_stereo_rig rig = cfg->calib != NULL ? cfg->calib->rig : cfg->rig;
     int rc = hx_stereo_check_rig(&rig);
@@ -209,7 +211,7 @@ int hx_vision_process_detections(hx_vision *v, hx_vision_result *out)
         if (rc != HX_OK) {
             snprintf(out->reason, sizeof out->reason, "pose from the %s markers failed: %s",
                      k == 0 ? "raw" : "adjusted", hx_status_str(rc));
-            return fail(out, HX_VISION_STAGE_POSE, -1, -1, rc == HX_EDEGENERATE ? rc : rc);
+            return fail(out, HX_VISION_STAGE_POSE, -1, -1, rc);
         }
     }
     hx_markers_evaluate(&v->cfg.adjust.cost, &out->raw, &out->shape_raw);
@@ -328,9 +330,10 @@ static int set_vision(void *cfg, const char *section, const char *key, const cha
 int hx_vision_config_load(hx_vision_config *cfg, const char *text, size_t len,
                           const char *name, char *msg, size_t msg_size)
 {
-    int rc = hx_vision_ini_load(
-        set_vision, cfg,
+    if (cfg == NULL)
+        return HX_EINVAL;
+    return hx_vision_ini_load(
+        set_vision, cfg, &cfg->detect,
         "unknown section: expected [pipeline], [pose], [detect] or [marker.<colour>]", text, len,
         name, msg, msg_size);
-    return rc == HX_OK ? hx_detect_config_check(&cfg->detect, name, msg, msg_size) : rc;
 }

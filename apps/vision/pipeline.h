@@ -40,9 +40,9 @@ const char *hx_vision_method_str(hx_vision_method m);
 /** Settings of the whole step. */
 typedef struct hx_vision_config {
     hx_detect_config detect;     /**< hx_detect_default_config() */
-    /** The calibration (not copied: must outlive the pipeline), or NULL when
-     *  the images are already undistorted and rectified: then the centres
-     *  are used as found and rig is the rectified rig. */
+    /** The calibration, in mm (not copied: must outlive the pipeline), or
+     *  NULL when the images are already undistorted and rectified: then the
+     *  centres are used as found and rig is the rectified rig. */
     const hx_vision_calib *calib;
     hx_stereo_rig rig;           /**< used when calib is NULL; hx_stereo_default_rig() */
     hx_vision_method method;     /**< default HX_VISION_METHOD_RIGID */
@@ -99,8 +99,10 @@ typedef struct hx_vision hx_vision;
 /**
  * @brief Make a pipeline (allocates the detector and the BFO workspace).
  * @retval HX_OK      *out set; free with hx_vision_destroy()
- * @retval HX_EINVAL  a pointer is NULL, a setting is out of range, or the
- *                    rig (calib->rig when calib is set) fails hx_stereo_check_rig()
+ * @retval HX_EINVAL  a pointer is NULL, a setting is out of range, calib's
+ *                    lengths are not mm (hx_vision_calib_load_mm() says so
+ *                    to the user), or the rig (calib->rig when calib is set)
+ *                    fails hx_stereo_check_rig()
  * @retval HX_ENONFINITE a setting is NaN or infinite
  * @retval HX_ENOSPC  out of memory
  */

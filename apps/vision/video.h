@@ -22,7 +22,9 @@
  * name).  The file is written as NAME.part.avi and renamed to PATH = NAME.avi
  * by hx_video_close(): an AVI is only complete (frame count, index) once
  * closed, so PATH never names a half-written video; a process that dies
- * leaves NAME.part.avi.
+ * leaves NAME.part.avi.  OpenCV's writer does not report a failed write (a
+ * full disk, a file size limit), so hx_video_close() reads the finished
+ * file's header back: a video that lost a write is removed, never renamed.
  */
 #ifndef HEXAVIS_VISION_VIDEO_H
 #define HEXAVIS_VISION_VIDEO_H
@@ -74,7 +76,8 @@ int hx_video_open(const char *path, uint32_t width_px, uint32_t height_px, doubl
  *                   hx_video_open(), its data is NULL or its stride below
  *                   3 width (nothing written)
  * @retval HX_ENOSPC out of memory (nothing written)
- * @retval HX_VIDEO_EIO OpenCV's writer failed on the frame
+ * @retval HX_VIDEO_EIO OpenCV's writer threw on the frame (a write to the
+ *                   file that fails shows only at hx_video_close())
  */
 int hx_video_add(hx_video *v, const hx_image *left, const hx_detect_result *det_left,
                  const char *caption);
@@ -85,8 +88,13 @@ uint64_t hx_video_frames(const hx_video *v);
 /**
  * @brief Finish the file and rename NAME.part.avi to PATH; v is freed in
  *        any case (NULL is fine).
- * @retval HX_OK        PATH is complete
- * @retval HX_VIDEO_EIO the rename failed (NAME.part.avi is removed)
+ * @retval HX_OK        PATH is complete; or no frame was added, and then no
+ *                      video is made (an AVI of none has no index) and PATH
+ *                      is left as it was
+ * @retval HX_VIDEO_EIO a write failed (the finished file's RIFF size is not
+ *                      its length, or its header does not count every
+ *                      frame added), or the rename failed; NAME.part.avi is
+ *                      removed and PATH left as it was
  */
 int hx_video_close(hx_video *v);
 

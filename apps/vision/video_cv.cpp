@@ -7,11 +7,13 @@
 #include <opencv2/videoio.hpp>
 
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <new>
 #include <string>
 #include <strings.h>
+#include <sys/stat.h>
 
 struct hx_video {
     cv::VideoWriter writer;
@@ -41,6 +43,33 @@ void band(cv::Mat &img, const std::string &text, bool top)
     cv::rectangle(img, r, cv::Scalar(32, 32, 32), cv::FILLED);
     cv::putText(img, text, cv::Point(6, r.y + 4 + ts.height), kFont, kScale,
                 cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+}
+
+uint32_t le32(const unsigned char *p)
+{
+    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
+}
+
+// Whether the AVI at path is whole with frames frames.  OpenCV 4.6's writer
+// reports no failed write (write() returns nothing, release() neither), and
+// once its std::ofstream has failed every later write, seek and patch is
+// skipped.  Its last steps are to patch the frame counts and the RIFF size
+// into the header and then to write the tail of the index; so a file whose
+// main header (avih, first in the 'hdrl' list as AVI requires) counts every
+// frame and whose RIFF size is its length on disk had nothing lost.
+bool whole_avi(const std::string &path, uint64_t frames)
+{
+    std::FILE *f = std::fopen(path.c_str(), "rb");
+    if (f == NULL)
+        return false;
+    // RIFF size 'AVI ' LIST size 'hdrl' 'avih' size, then dwTotalFrames at 48
+    unsigned char h[52];
+    struct stat st;
+    bool ok = std::fread(h, 1, sizeof h, f) == sizeof h && fstat(fileno(f), &st) == 0;
+    std::fclose(f);
+    return ok && std::memcmp(h, "RIFF", 4) == 0 && std::memcmp(h + 8, "AVI LIST", 8) == 0 &&
+           std::memcmp(h + 20, "hdrlavih", 8) == 0 &&
+           (uint64_t)le32(h + 4) + 8u == (uint64_t)st.st_size && le32(h + 48) == frames;
 }
 
 } // namespace
@@ -144,7 +173,11 @@ extern "C" int hx_video_close(hx_video *v)
         return HX_OK;
     v->writer.release(); // writes the index and the frame counts
     int rc = HX_OK;
-    if (std::rename(v->part.c_str(), v->path.c_str()) != 0) {
+    if (v->frames == 0u) {
+        // Of no frame OpenCV's writer makes no AVI (no index, RIFF size 0).
+        std::remove(v->part.c_str());
+    } else if (!whole_avi(v->part, v->frames) ||
+               std::rename(v->part.c_str(), v->path.c_str()) != 0) {
         std::remove(v->part.c_str());
         rc = HX_VIDEO_EIO;
     }

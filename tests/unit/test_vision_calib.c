@@ -2,7 +2,7 @@
  * Stereo calibration (apps/vision/calib.h).
  *
  * Real data: OpenCV's 13 stereo checkerboard pairs (9x6 inner corners,
- * square size unknown: 1 unit), from ../shared/data/opencv-stereo-chessboard
+ * square size unknown: lengths in squares), from ../shared/data/opencv-stereo-chessboard
  * beside the checkout or HX_STEREO_DATA; the real-data cases fail when
  * neither exists.  The checks there use ground truth the calibration does
  * not see directly: the board is a flat grid of unit squares, and after
@@ -16,6 +16,7 @@
 #include "../support/geom.h"
 
 #include "calib.h"
+#include "pipeline.h"
 
 #include "hexavis/linalg.h"
 #include "hexavis/pose.h"
@@ -448,6 +449,8 @@ static void synthetic_recovered(void **state)
         fail_msg("synthetic calibrate: %d %s", rc, err);
     for (int i = 0; i < N_SYN; i++)
         assert_int_equal(used[i], 1);
+    assert_int_equal(c.length_unit, HX_VISION_LENGTH_MM);
+    hx_assert_near(c.square_mm, SQ, 0.0);
     const double *Kt[2] = {K1t, K2t}, *Dt[2] = {D1t, D2t};
     for (int s = 0; s < 2; s++) {
         print_message("synthetic cam %d: fx %.3f (%.0f) fy %.3f (%.0f) cx %.3f (%.0f) "
@@ -766,6 +769,136 @@ static void robot_from_cam_recovered(void **state)
     assert_int_equal(hx_vision_robot_from_cam(line, line_c, NULL, 4, &est, NULL), HX_EDEGENERATE);
 }
 
+/* src's text into dst with the line of the scalar key replaced by line
+ * (NULL: removed). */
+static void rewrite_key(const char *src, const char *dst, const char *key, const char *line)
+{
+    FILE *in = fopen(src, "r"), *out = fopen(dst, "w");
+    assert_non_null(in);
+    assert_non_null(out);
+    char buf[512];
+    const size_t n = strlen(key);
+    int seen = 0;
+    while (fgets(buf, sizeof buf, in) != NULL) {
+        if (strncmp(buf, key, n) == 0 && buf[n] == ':') {
+            seen = 1;
+            if (line != NULL)
+                fprintf(out, "%s\n", line);
+        } else {
+            fputs(buf, out);
+        }
+    }
+    fclose(in);
+    assert_int_equal(fclose(out), 0);
+    assert_true(seen);
+}
+
+/* D1 of a length no lens model has: named with the file at load, not left
+ * to undistortPoints, which would assert on every frame. */
+static void distortion_count_checked(void **state)
+{
+    (void)state;
+    hx_vision_calib c = get_real()->loaded;
+    char path[256], err[512] = "";
+    tmp_path(path, sizeof path, "d6.yaml");
+    c.n_dist[0] = 6;
+    assert_int_equal(hx_vision_calib_save(path, &c, err, sizeof err), HX_OK);
+    hx_vision_calib back;
+    assert_int_equal(hx_vision_calib_load(path, &back, err, sizeof err), HX_CALIB_ESIZE);
+    char want[400];
+    snprintf(want, sizeof want, "%s: key 'D1' has 6 coefficients, expected 4, 5, 8, 12 or 14",
+             path);
+    assert_string_equal(err, want);
+    for (int n = 4; n <= HX_VISION_MAX_DIST; n++) {
+        c.n_dist[1] = n;
+        c.n_dist[0] = 5;
+        assert_int_equal(hx_vision_calib_save(path, &c, err, sizeof err), HX_OK);
+        const int ok = n == 4 || n == 5 || n == 8 || n == 12 || n == 14;
+        assert_int_equal(hx_vision_calib_load(path, &back, err, sizeof err),
+                         ok ? HX_OK : HX_CALIB_ESIZE);
+        if (ok) {
+            assert_int_equal(back.n_dist[1], n);
+            float px[2] = {320.0f, 240.0f};
+            assert_int_equal(hx_vision_rectify_points(&back, HX_VISION_RIGHT, px, 1, px), HX_OK);
+        } else {
+            assert_non_null(strstr(err, "key 'D2' has"));
+        }
+    }
+    remove(path);
+}
+
+/*
+ * The unit of the lengths: written as length_unit and read back; a file
+ * from before the key is in squares if its square_mm is 1 (hx-calib's old
+ * "--square-mm 1 if unknown"), else in mm; hx_vision_calib_load_mm() and
+ * the pipeline, which measure in mm, refuse squares.
+ */
+static void length_unit(void **state)
+{
+    (void)state;
+    const real_data *d = get_real();
+    /* the real boards' square size is unknown (the default 0) */
+    assert_int_equal(d->calib.length_unit, HX_VISION_LENGTH_SQUARES);
+    hx_assert_near(d->calib.square_mm, 1.0, 0.0);
+    assert_int_equal(d->loaded.length_unit, HX_VISION_LENGTH_SQUARES);
+
+    char sq[256], mm[256], alt[256], err[512] = "";
+    tmp_path(sq, sizeof sq, "unit-squares.yaml");
+    tmp_path(mm, sizeof mm, "unit-mm.yaml");
+    tmp_path(alt, sizeof alt, "unit-alt.yaml");
+    assert_int_equal(hx_vision_calib_save(sq, &d->calib, err, sizeof err), HX_OK);
+    hx_vision_calib c = d->calib;
+    c.square_mm = 25.0;
+    c.length_unit = HX_VISION_LENGTH_MM;
+    assert_int_equal(hx_vision_calib_save(mm, &c, err, sizeof err), HX_OK);
+
+    hx_vision_calib back;
+    assert_int_equal(hx_vision_calib_load_mm(mm, &back, err, sizeof err), HX_OK);
+    assert_int_equal(back.length_unit, HX_VISION_LENGTH_MM);
+    hx_assert_near(back.square_mm, 25.0, 0.0);
+    assert_int_equal(hx_vision_calib_load(sq, &back, err, sizeof err), HX_OK);
+    assert_int_equal(back.length_unit, HX_VISION_LENGTH_SQUARES);
+    assert_int_equal(hx_vision_calib_load_mm(sq, &back, err, sizeof err), HX_CALIB_EUNIT);
+    hx_assert_contains(err, sq);
+    hx_assert_contains(err, "lengths are in board squares, not mm");
+    hx_assert_contains(err, "--square-mm");
+
+    /* a 1 mm square, said so: mm */
+    rewrite_key(mm, alt, "square_mm", "square_mm: 1.");
+    assert_int_equal(hx_vision_calib_load_mm(alt, &back, err, sizeof err), HX_OK);
+    /* files from before length_unit */
+    rewrite_key(mm, alt, "length_unit", NULL);
+    assert_int_equal(hx_vision_calib_load_mm(alt, &back, err, sizeof err), HX_OK);
+    assert_int_equal(back.length_unit, HX_VISION_LENGTH_MM);
+    rewrite_key(sq, alt, "length_unit", NULL);
+    assert_int_equal(hx_vision_calib_load(alt, &back, err, sizeof err), HX_OK);
+    assert_int_equal(back.length_unit, HX_VISION_LENGTH_SQUARES);
+    assert_int_equal(hx_vision_calib_load_mm(alt, &back, err, sizeof err), HX_CALIB_EUNIT);
+    /* a unit it does not know */
+    rewrite_key(mm, alt, "length_unit", "length_unit: inches");
+    assert_int_equal(hx_vision_calib_load(alt, &back, err, sizeof err), HX_CALIB_EIO);
+    char want[400];
+    snprintf(want, sizeof want, "%s: key 'length_unit' is 'inches', expected mm or squares", alt);
+    assert_string_equal(err, want);
+    rewrite_key(mm, alt, "length_unit", "length_unit: 3");
+    assert_int_equal(hx_vision_calib_load(alt, &back, err, sizeof err), HX_CALIB_EIO);
+    hx_assert_contains(err, "key 'length_unit' is not a word");
+
+    /* the pipeline measures in mm */
+    hx_vision_config vc = hx_vision_default_config();
+    hx_vision *v = NULL;
+    vc.calib = &d->loaded;
+    assert_int_equal(hx_vision_create(&vc, &v), HX_EINVAL);
+    assert_null(v);
+    assert_int_equal(hx_vision_calib_load_mm(mm, &back, err, sizeof err), HX_OK);
+    vc.calib = &back;
+    assert_int_equal(hx_vision_create(&vc, &v), HX_OK);
+    hx_vision_destroy(v);
+    remove(sq);
+    remove(mm);
+    remove(alt);
+}
+
 static const struct CMUnitTest tests[] = {
     cmocka_unit_test(epipolar_error_hand_worked),
     cmocka_unit_test(rig_from_projections),
@@ -777,6 +910,8 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(synthetic_recovered),
     cmocka_unit_test(pair_without_board_skipped),
     cmocka_unit_test(errors_name_their_cause),
+    cmocka_unit_test(distortion_count_checked),
+    cmocka_unit_test(length_unit),
     cmocka_unit_test(robot_from_cam_recovered),
 };
 

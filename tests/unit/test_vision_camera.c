@@ -312,9 +312,23 @@ static void files_dirs_sorted(void **state)
         assert_true(f.left.timestamp_ns >= last);
         assert_true(f.left.timestamp_ns <= f.right.timestamp_ns);
         last = f.right.timestamp_ns;
+        /* the frame's own files, for a message about it */
+        const char *ln = NULL, *rn = NULL;
+        int j = 0;
+        while (sorted_idx[j] != i)
+            j++;
+        char want[2][200];
+        snprintf(want[0], sizeof want[0], "%s/%s", l, names[j]);
+        snprintf(want[1], sizeof want[1], "%s/%s", r, names[j]);
+        assert_int_equal(hx_camera_files_names(&cam, f.sequence, &ln, &rn), 0);
+        assert_string_equal(ln, want[0]);
+        assert_string_equal(rn, want[1]);
     }
     assert_int_equal(hx_camera_grab(dev, &f, 0), -ENODATA);
+    const char *ln, *rn;
+    assert_int_equal(hx_camera_files_names(&cam, NSEQ, &ln, &rn), -ERANGE);
     assert_int_equal(hx_camera_close(dev), 0);
+    assert_int_equal(hx_camera_files_names(&cam, 0, &ln, &rn), -EBADF);
 }
 
 static void files_errors(void **state)

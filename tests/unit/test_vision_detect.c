@@ -283,6 +283,46 @@ static void thresholds_ini(void **state)
     assert_non_null(strstr(msg, "t.ini:4: unknown section"));
 }
 
+/* One tag for two markers would go to one of them, the other "missing":
+ * refused, with the line of the second, whatever the order of the keys. */
+static void duplicate_tag_ids(void **state)
+{
+    (void)state;
+    char msg[200];
+    hx_detect_config cfg = hx_detect_default_config();
+    const char two[] = "[marker.blue]\ntag_id = 7\n[marker.red]\n; the same\ntag_id = 7\n";
+    assert_int_equal(hx_detect_config_load(&cfg, two, strlen(two), "d.ini", msg, sizeof msg),
+                     HX_EINVAL);
+    assert_string_equal(msg, "d.ini:5: [marker.red] tag_id = 7 is [marker.blue]'s too: each "
+                             "marker needs a tag of its own");
+    cfg = hx_detect_default_config();
+    const char dflt[] = "[detect]\nkind = apriltag\n[marker.green]\ntag_id = 0\n";
+    assert_int_equal(hx_detect_config_load(&cfg, dflt, strlen(dflt), "d.ini", msg, sizeof msg),
+                     HX_EINVAL);
+    assert_string_equal(msg, "d.ini:4: [marker.green] tag_id = 0 is [marker.blue]'s too (its "
+                             "default): each marker needs a tag of its own");
+    /* blue and red swapped: equal only half way through */
+    cfg = hx_detect_default_config();
+    const char swap[] = "[marker.blue]\ntag_id = 1\n[marker.red]\ntag_id = 0\n";
+    assert_int_equal(hx_detect_config_load(&cfg, swap, strlen(swap), "d.ini", msg, sizeof msg),
+                     HX_OK);
+    assert_int_equal(cfg.tag_id[HX_MARKER_BLUE], 1);
+    assert_int_equal(cfg.tag_id[HX_MARKER_RED], 0);
+
+    /* settings made in code: no line to name; the detector refuses them too,
+     * coloured markers included */
+    cfg = hx_detect_default_config();
+    cfg.tag_id[HX_MARKER_YELLOW] = cfg.tag_id[HX_MARKER_BLUE];
+    assert_int_equal(hx_detect_config_check(&cfg, "code", msg, sizeof msg), HX_EINVAL);
+    assert_string_equal(msg, "code: [marker.blue] and [marker.yellow] have the same tag_id 0: "
+                             "each marker needs a tag of its own");
+    hx_detector *d = NULL;
+    assert_int_equal(hx_detector_create(&cfg, &d), HX_EINVAL);
+    cfg.kind = HX_DETECT_APRILTAG;
+    assert_int_equal(hx_detector_create(&cfg, &d), HX_EINVAL);
+    assert_null(d);
+}
+
 /* ------------------------------------------------------------- AprilTags */
 
 /* The homography mapping (0,0) (1,0) (1,1) (0,1) ... : solve the 8x8 DLT
@@ -452,6 +492,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(missing_duplicate_ambiguous),
     cmocka_unit_test(border_and_bad_image),
     cmocka_unit_test(thresholds_ini),
+    cmocka_unit_test(duplicate_tag_ids),
     cmocka_unit_test(tags),
 };
 

@@ -171,6 +171,12 @@ static void config_ini(void **state)
     assert_int_equal(hx_vision_config_load(&fresh, kernel, strlen(kernel), "v.ini", msg, sizeof msg),
                      HX_EINVAL);
     assert_non_null(strstr(msg, "open_kernel_px = 4"));
+    fresh = hx_vision_default_config();
+    const char tags[] = "[pipeline]\nmethod = none\n[marker.yellow]\ntag_id = 3\n";
+    assert_int_equal(hx_vision_config_load(&fresh, tags, strlen(tags), "v.ini", msg, sizeof msg),
+                     HX_EINVAL);
+    assert_string_equal(msg, "v.ini:4: [marker.yellow] tag_id = 3 is [marker.green]'s too (its "
+                             "default): each marker needs a tag of its own");
 }
 
 /* The simulated camera with parallel ideal pinholes: the rectified rig is

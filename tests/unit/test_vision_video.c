@@ -7,7 +7,8 @@
  * frames are decoded back through the VideoCapture camera driver
  * (camera.h, FFmpeg's decoder, not the writer's code) and looked at: each
  * marker's ring in its colour where that frame put it, its centre left
- * alone, the caption and missing-marker bands, nothing yellow.
+ * alone, the caption and missing-marker bands, nothing yellow.  A video
+ * whose writes fail (a file size limit) or that has no frame leaves no file.
  */
 #include "camera.h"
 #include "video.h"
@@ -16,10 +17,13 @@
 
 #include <errno.h>
 #include <math.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #define W 320
@@ -273,6 +277,79 @@ static void decoded_frames(void **state)
     assert_int_equal(hx_camera_close(dev), 0);
 }
 
+/* ------------------------------------------------------------- lost writes */
+
+/* NFRAMES frames of write_video's into path; hx_video_close()'s status
+ * (no cmocka here: this runs in a forked child too). */
+static int plain_video(const char *path)
+{
+    static uint8_t px[W * H * 3];
+    memset(px, GREY, sizeof px);
+    hx_image img = hx_image_caller_bgr8(px, W, H);
+    hx_video *v = NULL;
+    int rc = hx_video_open(path, W, H, FPS, &v);
+    for (int i = 0; rc == HX_OK && i < NFRAMES; i++) {
+        hx_detect_result d = detections(i);
+        rc = hx_video_add(v, &img, &d, "caption");
+    }
+    int closed = hx_video_close(v);
+    return rc != HX_OK ? rc : closed;
+}
+
+/* A file that cannot grow past limit bytes (a full disk; SIGXFSZ ignored,
+ * so a write fails with EFBIG): OpenCV's writer says nothing, but close must
+ * fail and leave neither the video nor its part file. */
+static void lost_writes(void **state)
+{
+    (void)state;
+    char whole[128], path[128], part[128];
+    path_of(whole, sizeof whole, "whole.avi");
+    path_of(path, sizeof path, "cut.avi");
+    path_of(part, sizeof part, "cut.part.avi");
+    assert_int_equal(plain_video(whole), HX_OK);
+    struct stat st;
+    assert_int_equal(stat(whole, &st), 0);
+    /* half of it, and all but the last byte of the index */
+    const rlim_t limits[] = {(rlim_t)st.st_size / 2, (rlim_t)st.st_size - 1};
+    for (size_t k = 0; k < sizeof limits / sizeof limits[0]; k++) {
+        pid_t pid = fork();
+        assert_true(pid >= 0);
+        if (pid == 0) {
+            signal(SIGXFSZ, SIG_IGN);
+            struct rlimit rl = {limits[k], limits[k]};
+            if (setrlimit(RLIMIT_FSIZE, &rl) != 0)
+                _exit(100);
+            _exit(plain_video(path) == HX_VIDEO_EIO ? 0 : 1);
+        }
+        int ws = 0;
+        assert_int_equal(waitpid(pid, &ws, 0), pid);
+        assert_true(WIFEXITED(ws));
+        if (WEXITSTATUS(ws) != 0)
+            fail_msg("limit %ld of %ld bytes: close did not report HX_VIDEO_EIO",
+                     (long)limits[k], (long)st.st_size);
+        assert_false(exists(path));
+        assert_false(exists(part));
+    }
+    /* the same video without the limit is whole */
+    assert_int_equal(plain_video(path), HX_OK);
+    assert_true(exists(path));
+}
+
+/* OpenCV's writer makes no AVI of no frame: nothing is left behind. */
+static void no_frames(void **state)
+{
+    (void)state;
+    char path[128], part[128];
+    path_of(path, sizeof path, "empty.avi");
+    path_of(part, sizeof part, "empty.part.avi");
+    hx_video *v = NULL;
+    assert_int_equal(hx_video_open(path, W, H, FPS, &v), HX_OK);
+    assert_true(exists(part));
+    assert_int_equal(hx_video_close(v), HX_OK);
+    assert_false(exists(path));
+    assert_false(exists(part));
+}
+
 /* ------------------------------------------------------------------ errors */
 
 static void errors(void **state)
@@ -329,6 +406,8 @@ int main(int argc, char **argv)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(avi_header),
         cmocka_unit_test(decoded_frames),
+        cmocka_unit_test(lost_writes),
+        cmocka_unit_test(no_frames),
         cmocka_unit_test(errors),
     };
     const char *filter = argc > 1 ? argv[1] : getenv("HX_TEST_FILTER");

@@ -17,7 +17,8 @@ D=${HX_STEREO_DATA:-../shared/data/opencv-stereo-chessboard}
 . tests/support/check.sh
 # Absolute: a pair list names its images relative to the list's own folder.
 D=$(cd "$D" 2>/dev/null && pwd) || { fail "no stereo data; set HX_STEREO_DATA"; summary hx-calib; exit 1; }
-need hx-calib "$CAL"
+POSE=$B/apps/hx-pose
+need hx-calib "$CAL" "$POSE"
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
 
@@ -27,7 +28,7 @@ check "--help exits 0 and documents --board and robot" \
     test $rc -eq 0 -a -n "$(grep -e '--board' <<<"$out")" -a -n "$(grep -e 'robot --pairs' <<<"$out")"
 
 # Calibration, three ways of listing the same pairs.
-out=$("$CAL" --board 9x6 --square-mm 1 --left "$D/left*.jpg" --right "$D/right*.jpg" \
+out=$("$CAL" --board 9x6 --squares --left "$D/left*.jpg" --right "$D/right*.jpg" \
       --out "$TMP/glob.yaml"); rc=$?
 check "glob pairs: exit 0" test $rc -eq 0
 check "glob pairs: 13 used" grep -q '^pairs used: 13$' <<<"$out"
@@ -36,14 +37,15 @@ epi=$(sed -n 's/^mean epipolar error: \([0-9.]*\) px.*/\1/p' <<<"$out")
 echo "     rms $rms px, epipolar $epi px"
 holds "RMS < 0.35 px ($rms)" 'x > 0 && x < 0.35' x="$rms"
 holds "epipolar < 1 px ($epi)" 'x > 0 && x < 1' x="$epi"
-check "YAML has every key" bash -c 'for k in image_width image_height K1 D1 K2 D2 R T E F R1 R2 P1 P2 Q rms_px epipolar_px; do grep -q "^$k:" "$1" || exit 1; done' _ "$TMP/glob.yaml"
+check "YAML has every key" bash -c 'for k in image_width image_height square_mm length_unit K1 D1 K2 D2 R T E F R1 R2 P1 P2 Q rms_px epipolar_px; do grep -q "^$k:" "$1" || exit 1; done' _ "$TMP/glob.yaml"
+check "--squares: length_unit squares" grep -qx 'length_unit: squares' "$TMP/glob.yaml"
 
-"$CAL" --board 9x6 --square-mm 1 --list "$D/stereo_calib.xml" --out "$TMP/xml.yaml" --quiet >/dev/null
+"$CAL" --board 9x6 --squares --list "$D/stereo_calib.xml" --out "$TMP/xml.yaml" --quiet >/dev/null
 check "OpenCV image list: same file" cmp -s <(grep -v '^#' "$TMP/glob.yaml") <(grep -v '^#' "$TMP/xml.yaml")
 for n in 01 02 03 04 05 06 07 08 09 11 12 13 14; do echo "left$n.jpg right$n.jpg"; done >"$TMP/pairs.txt"
 cp "$TMP/pairs.txt" "$TMP/pairs-abs.txt"
 sed -i "s|^|$D/|; s| | $D/|" "$TMP/pairs-abs.txt"
-"$CAL" --board 9x6 --square-mm 1 --list "$TMP/pairs-abs.txt" --out "$TMP/txt.yaml" --quiet >/dev/null
+"$CAL" --board 9x6 --squares --list "$TMP/pairs-abs.txt" --out "$TMP/txt.yaml" --quiet >/dev/null
 check "text pair list: same file" cmp -s <(grep -v '^#' "$TMP/glob.yaml") <(grep -v '^#' "$TMP/txt.yaml")
 
 # Baseline in squares: OpenCV's sample finds |T| of about 3.3 squares on these images.
@@ -51,31 +53,51 @@ out=$("$CAL" show "$TMP/glob.yaml"); rc=$?
 base=$(sed -n 's/.*baseline \([0-9.]*\) .*/\1/p' <<<"$out")
 check "show: exit 0, baseline 3.2-3.45 squares ($base)" \
     awk -v x="$base" -v r=$rc 'BEGIN { exit !(r == 0 && x > 3.2 && x < 3.45) }'
+check "show: says the lengths are in squares" grep -q "lengths in board squares.*baseline $base squares" <<<"$(tr '\n' ' ' <<<"$out")"
+# Lengths in squares are no measurement in mm: hx-pose refuses the file,
+# naming it and the fix, before it looks at an image.
+err=$("$POSE" --left "$D/left01.jpg" --right "$D/right01.jpg" --calib "$TMP/glob.yaml" 2>&1 >/dev/null); rc=$?
+check "hx-pose with a calibration in squares: exit 1, file and --square-mm named (exit $rc): $err" \
+    test $rc -eq 1 -a -n "$(grep -F "$TMP/glob.yaml: lengths are in board squares" <<<"$err" | grep -F -e "--square-mm")"
+# one of --square-mm and --squares, not both
+for opt in "" "--square-mm 25 --squares"; do
+    # shellcheck disable=SC2086
+    err=$("$CAL" --board 9x6 $opt --list "$D/stereo_calib.xml" --out "$TMP/u.yaml" 2>&1); rc=$?
+    check "stereo with '${opt:-neither}': exit 2, nothing written (exit $rc): $err" \
+        test $rc -eq 2 -a ! -e "$TMP/u.yaml" -a -n "$(grep -F -e "--squares" <<<"$err")"
+done
 
 # Errors: each names its cause, exits non-zero, writes nothing.
-err=$("$CAL" --board 9x6 --square-mm 1 --left "$D/left0[1-3].jpg" --right "$D/right0[1-3].jpg" \
+err=$("$CAL" --board 9x6 --squares --left "$D/left0[1-3].jpg" --right "$D/right0[1-3].jpg" \
       --out "$TMP/e1.yaml" 2>&1 >/dev/null); rc=$?
 check "3 pairs are enough" test $rc -eq 0 -a -f "$TMP/e1.yaml"
 printf 'left01.jpg right01.jpg\nmissing.jpg right02.jpg\nleft03.jpg right03.jpg\n' >"$TMP/list-missing.txt"
 cp "$D"/left01.jpg "$D"/right01.jpg "$D"/right02.jpg "$D"/left03.jpg "$D"/right03.jpg "$TMP/"
-err=$("$CAL" --board 9x6 --square-mm 1 --list "$TMP/list-missing.txt" --out "$TMP/e2.yaml" 2>&1 >/dev/null); rc=$?
+err=$("$CAL" --board 9x6 --squares --list "$TMP/list-missing.txt" --out "$TMP/e2.yaml" 2>&1 >/dev/null); rc=$?
 check "unreadable image: named, exit 1, no file" \
     test $rc -eq 1 -a -n "$(grep "missing.jpg: cannot read: No such file" <<<"$err")" -a ! -e "$TMP/e2.yaml"
-err=$("$CAL" --board 10x7 --square-mm 1 --list "$D/stereo_calib.xml" --out "$TMP/e3.yaml" 2>&1 >/dev/null); rc=$?
+err=$("$CAL" --board 10x7 --squares --list "$D/stereo_calib.xml" --out "$TMP/e3.yaml" 2>&1 >/dev/null); rc=$?
 check "wrong board size: explained, exit 1, no file" \
     test $rc -eq 1 -a -n "$(grep "only 0 of 13 pairs show a 10x7 board" <<<"$err")" -a ! -e "$TMP/e3.yaml"
-err=$("$CAL" --board 9 --square-mm 1 --list "$D/stereo_calib.xml" --out "$TMP/e4.yaml" 2>&1); rc=$?
+err=$("$CAL" --board 9 --squares --list "$D/stereo_calib.xml" --out "$TMP/e4.yaml" 2>&1); rc=$?
 check "malformed --board: exit 2" test $rc -eq 2 -a -n "$(grep -e "--board '9'" <<<"$err")"
-out=$("$CAL" --board 9x6 --square-mm 1 --left "$D/left01.jpg" --right "$D/left01.jpg" \
+out=$("$CAL" --board 9x6 --squares --left "$D/left01.jpg" --right "$D/left01.jpg" \
       --out "$TMP/e5.yaml" 2>&1); rc=$?
 check "too few pairs: exit 1" test $rc -eq 1 -a ! -e "$TMP/e5.yaml"
 awk '/^[A-Za-z0-9_]+:/{s=($0 ~ /^P2:/)} !s' "$TMP/glob.yaml" >"$TMP/noP2.yaml"
 err=$("$CAL" show "$TMP/noP2.yaml" 2>&1); rc=$?
 check "missing key: file and key named" test $rc -eq 1 -a -n "$(grep "noP2.yaml: key 'P2' is missing" <<<"$err")"
 cp "$TMP/glob.yaml" "$TMP/keep.yaml"
-err=$("$CAL" --board 9x6 --square-mm 1 --list "$TMP/list-missing.txt" --out "$TMP/keep.yaml" 2>&1); rc=$?
+err=$("$CAL" --board 9x6 --squares --list "$TMP/list-missing.txt" --out "$TMP/keep.yaml" 2>&1); rc=$?
 check "failed run leaves the old output untouched" cmp -s "$TMP/glob.yaml" "$TMP/keep.yaml"
 check "no temporary files left" test -z "$(ls "$TMP" | grep tmp-)"
+
+# A line longer than the reader takes is named with its number, not read
+# as two lines: here a comment whose tail would be 'LEFT' alone.
+{ printf '# %08300d\n' 0; cat "$TMP/pairs.txt"; } >"$TMP/long-list.txt"
+err=$("$CAL" --board 9x6 --squares --list "$TMP/long-list.txt" --out "$TMP/e6.yaml" 2>&1 >/dev/null); rc=$?
+check "pair list with an 8302-character line: exit 1, line 1 named, no file (exit $rc): $err" \
+    test $rc -eq 1 -a ! -e "$TMP/e6.yaml" -a "$err" = "hx-calib: $TMP/long-list.txt:1: line longer than 8190 characters"
 
 # Robot mode: robot = R cam + t with R = 90 degrees about z (x_r = -y_c,
 # y_r = x_c, z_r = z_c) and t = (100, 200, 300) mm, worked by hand.
@@ -101,6 +123,11 @@ printf 'rx,ry,rz,cx,cy,cz\n1,2,3\n' >"$TMP/short.csv"
 err=$("$CAL" robot --pairs "$TMP/short.csv" 2>&1); rc=$?
 check "robot: malformed line named" test $rc -eq 1 -a -n "$(grep "short.csv:2: expected" <<<"$err")"
 
+{ head -n 1 "$TMP/pts.csv"; printf '# %01100d\n' 0; tail -n +2 "$TMP/pts.csv"; } >"$TMP/long.csv"
+err=$("$CAL" robot --pairs "$TMP/long.csv" 2>&1 >/dev/null); rc=$?
+check "robot: a 1102-character line named with its number (exit $rc): $err" \
+    test $rc -eq 1 -a "$err" = "hx-calib: $TMP/long.csv:2: line longer than 1022 characters"
+
 # Only a first line that does not start with a number is a header: a data
 # line that fails to parse is an error naming the file and the line.
 { echo "1,2,x,4,5,6"; tail -n +2 "$TMP/pts.csv"; } >"$TMP/badfirst.csv"
@@ -117,6 +144,19 @@ check "robot: 1e99 named with its line and column (exit $rc): $err" \
 err=$("$CAL" robot --pairs "$TMP/pts.csv" --out "$TMP/full.yaml" 2>&1 >/dev/full); rc=$?
 check "robot > /dev/full: exit 1, says so, no --out file (exit $rc): $err" \
     test $rc -eq 1 -a -n "$(grep "standard output" <<<"$err")" -a ! -e "$TMP/full.yaml"
+# stereo prints its results before it saves: a run whose results cannot be
+# printed leaves the old calibration as it was.
+cp "$TMP/glob.yaml" "$TMP/kept.yaml"
+err=$("$CAL" --board 9x6 --squares --left "$D/left0[1-3].jpg" --right "$D/right0[1-3].jpg" \
+      --out "$TMP/kept.yaml" --quiet 2>&1 >/dev/full); rc=$?
+check "stereo > /dev/full: exit 1, says so, the old --out file untouched (exit $rc): $err" \
+    test $rc -eq 1 -a -n "$(grep "standard output" <<<"$err")" -a "$(cmp -s "$TMP/glob.yaml" "$TMP/kept.yaml" && echo same)" = same
+# a pipe whose reader is gone (here long before the calibration is done)
+{ "$CAL" --board 9x6 --squares --left "$D/left0[1-3].jpg" --right "$D/right0[1-3].jpg" \
+      --out "$TMP/kept.yaml" --quiet; echo $? >"$TMP/pipe.rc"; } | true
+rc=$(cat "$TMP/pipe.rc")
+check "stereo | a closed pipe: exit non-zero, the old --out file untouched (exit $rc)" \
+    test "$rc" -ne 0 -a "$(cmp -s "$TMP/glob.yaml" "$TMP/kept.yaml" && echo same)" = same
 err=$("$CAL" show "$TMP/glob.yaml" 2>&1 >/dev/full); rc=$?
 check "show > /dev/full: exit 1 and says so (exit $rc): $err" \
     test $rc -eq 1 -a -n "$(grep "standard output" <<<"$err")"

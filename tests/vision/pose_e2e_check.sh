@@ -53,15 +53,20 @@
 # 1.0 mm raw and 0.5 mm rigid, angle 1.5 deg, marker 1.2 mm.
 #
 # Failure: a marker whose centre truth.json puts outside an image must make
-# hx-pose exit 1 (not 2, a usage error), print no pose, and name the marker
-# and the image.
+# hx-pose exit 1 (not 2, a usage error), print no pose, and name the marker,
+# the image and the pair's files.
+#
+# Units: a calibration in board squares (length_unit: squares) is refused by
+# hx-pose and hexa-ctl, naming the file and --square-mm; a file from before
+# length_unit with square_mm 25 is still mm.
 set -uo pipefail
 cd "$(dirname "$0")/../.." || exit 1
 B=${1:-build/release}
 REN=$B/tools/hx-render
 POSE=$B/apps/hx-pose
 . tests/support/check.sh
-need pose-e2e "$REN" "$POSE" python3
+CTL=$B/apps/hexa-ctl
+need pose-e2e "$REN" "$POSE" "$CTL" python3
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
 
@@ -322,8 +327,9 @@ for fc in "disc 160,0,220,0,0,0 red" "disc 0,140,220,0,0,0 yellow" "tag 160,0,22
     for s in left right; do
         [[ ,$outside, == *",$s:$name,"* ]] && grep -q "$s image" "$d/err" && sideok=1
     done
-    check "$kind, $name out of view ($outside): exit 1 ($rc), no pose printed, message names '$name' and its image: $msg" \
-        test $rc -eq 1 -a ! -s "$d/out" -a $sideok -eq 1 -a "$(grep -c "$name" "$d/err")" -ge 1
+    check "$kind, $name out of view ($outside): exit 1 ($rc), no pose printed, message names '$name', its image and the files: $msg" \
+        test $rc -eq 1 -a ! -s "$d/out" -a $sideok -eq 1 -a "$(grep -c "$name" "$d/err")" -ge 1 \
+        -a -n "$(grep -F "frame 0 ($d/left.png, $d/right.png): " "$d/err")"
 done
 
 # --config's [pipeline] method and [detect] kind hold unless --method and
@@ -365,6 +371,24 @@ printf '[detect]\nmin_area_px = 5000\nmax_area_px = 10\n' >"$TMP/area.ini"
 err=$("$POSE" --left "$D1/left.png" --right "$D1/right.png" --config "$TMP/area.ini" 2>&1 >/dev/null); rc=$?
 check "min_area_px 5000 > max_area_px 10: exit 1 ($rc), the file and both keys named: $err" \
     test $rc -eq 1 -a -n "$(grep -F "area.ini" <<<"$err" | grep -F min_area_px | grep -F max_area_px)"
+
+# A calibration in board squares measures nothing in mm: refused, naming the
+# file and the fix.  hexa-ctl reads it before the camera and the bus (exit 2).
+sed 's/^length_unit: .*/length_unit: squares/' "$TMP/true.yaml" >"$TMP/squares.yaml"
+err=$("$POSE" --left "$D1/left.png" --right "$D1/right.png" --calib "$TMP/squares.yaml" 2>&1 >/dev/null); rc=$?
+check "hx-pose --calib in squares: exit 1 ($rc), the file and --square-mm named: $err" \
+    test $rc -eq 1 -a -n "$(grep -F "$TMP/squares.yaml: lengths are in board squares" <<<"$err" | grep -F -e --square-mm)"
+printf '[vision]\nleft = /hexavis-truth-pose-e2e-none\nright = /hexavis-truth-pose-e2e-none\n' >"$TMP/nocam.ini"
+err=$("$CTL" -c "$TMP/nocam.ini" --control hybrid-rigid -i hxnosuch0 --calib "$TMP/squares.yaml" 2>&1 >/dev/null); rc=$?
+check "hexa-ctl --calib in squares: exit 2 ($rc), the file and --square-mm named: $(head -c 300 <<<"$err")" \
+    test $rc -eq 2 -a -n "$(grep -F "$TMP/squares.yaml: lengths are in board squares" <<<"$err" | grep -F -e --square-mm)"
+# written before length_unit: square_mm 25 stays mm, and measures as before
+grep -v '^length_unit:' "$TMP/true.yaml" >"$TMP/old.yaml"
+"$POSE" --left "$D1/left.png" --right "$D1/right.png" --calib "$TMP/old.yaml" --format json \
+    >"$TMP/old.json" 2>"$TMP/old.err"; rc=$?
+"$POSE" --left "$D1/left.png" --right "$D1/right.png" --calib "$TMP/true.yaml" --format json >"$TMP/new.json" 2>/dev/null
+check "a calibration without length_unit, square_mm 25: mm, the same pose (exit $rc): $(head -c 200 "$TMP/old.err")" \
+    test $rc -eq 0 -a -s "$TMP/old.json" -a "$(cmp -s "$TMP/old.json" "$TMP/new.json" && echo same)" = same
 
 # Results that cannot be written are an error, in both formats.
 for fmt in csv json; do

@@ -23,7 +23,7 @@
 static void usage(FILE *f)
 {
     fputs(
-        "usage: hx-calib [stereo] --board CxR --square-mm S --out calib.yaml\n"
+        "usage: hx-calib [stereo] --board CxR (--square-mm S | --squares) --out calib.yaml\n"
         "                (--left 'GLOB' --right 'GLOB' | --list FILE)\n"
         "                [--alpha A] [--free-k3] [--fix-intrinsic] [--quiet]\n"
         "       hx-calib robot --pairs points.csv [--out robot.yaml]\n"
@@ -31,28 +31,37 @@ static void usage(FILE *f)
         "\n"
         "stereo: calibrate the camera pair from checkerboard image pairs.\n"
         "  --board CxR      inner corners per row x per column (OpenCV's sample: 9x6)\n"
-        "  --square-mm S    side of one square, mm (1 if unknown: lengths in squares)\n"
+        "  --square-mm S    side of one square, mm: lengths in mm\n"
+        "  --squares        the square size is not known: lengths in board squares\n"
+        "                   (length_unit: squares), for checking a rig only: hx-pose\n"
+        "                   and hexa-ctl measure in mm and refuse such a file\n"
         "  --left, --right  shell patterns of the left and right images, quoted; both\n"
         "                   sorted by name and paired in that order\n"
         "  --list FILE      the pairs from a file: an OpenCV image list (.xml, .yaml,\n"
         "                   .yml, .json; key 'imagelist', left and right alternating,\n"
         "                   as stereo_calib.xml), or text with 'LEFT RIGHT' per line\n"
-        "                   (# comments); relative names are taken from FILE's folder\n"
+        "                   (# comments, at most 8190 characters a line); relative\n"
+        "                   names are taken from FILE's folder\n"
         "  --alpha A        stereoRectify's free scaling: 0 (default) crops to valid\n"
         "                   pixels, 1 keeps every source pixel, -1 OpenCV's choice\n"
         "  --free-k3        estimate k3 as well (default: fixed at 0)\n"
         "  --fix-intrinsic  keep each camera's own calibration in stereoCalibrate\n"
         "                   (default: refine it jointly, CALIB_USE_INTRINSIC_GUESS)\n"
         "  --out FILE       OpenCV FileStorage YAML: image_width image_height\n"
-        "                   square_mm K1 D1 K2 D2 R T E F R1 R2 P1 P2 Q rms_px\n"
-        "                   epipolar_px; written to a temporary file, then renamed\n"
+        "                   square_mm length_unit K1 D1 K2 D2 R T E F R1 R2 P1 P2 Q\n"
+        "                   rms_px epipolar_px; written to a temporary file, then\n"
+        "                   renamed, once the results are printed.  A file without\n"
+        "                   length_unit (older hx-calib, whose '--square-mm 1' meant\n"
+        "                   an unknown size) is read as in squares if its square_mm\n"
+        "                   is 1, else as in mm\n"
         "  Pairs where either image shows no board are named and skipped; fewer\n"
         "  than 3 usable pairs is an error.  Prints the RMS reprojection error and\n"
         "  the mean distance of corners to their epipolar lines, px.\n"
         "\n"
         "robot: the camera->robot transform, p_robot = R p_cam + t, by a rigid fit.\n"
         "  --pairs FILE     CSV, one point per line: rx,ry,rz,cx,cy,cz in mm (robot\n"
-        "                   frame, then camera frame), each within +-1e6 mm; # comments\n"
+        "                   frame, then camera frame), each within +-1e6 mm, lines of\n"
+        "                   at most 1022 characters; # comments\n"
         "                   are allowed, and a header as the first line if it does not\n"
         "                   start with a number (a line that does and is not six\n"
         "                   numbers is an error, named with its line); at least 3\n"
@@ -154,6 +163,19 @@ static int pairs_from_globs(const char *lg, const char *rg, pair_list *p)
     return rc;
 }
 
+/* The next line of f into buf, its newline kept: 1; 0 at the end of f; -1
+ * when the line with its newline is longer than size - 1 characters (fgets
+ * would split it, and the rest be read as a line of its own). */
+static int read_line(FILE *f, char *buf, size_t size)
+{
+    if (fgets(buf, (int)size, f) == NULL)
+        return 0;
+    size_t n = strlen(buf);
+    if (n + 1 == size && buf[n - 1] != '\n' && getc(f) != EOF)
+        return -1;
+    return 1;
+}
+
 static int pairs_from_list(const char *path, pair_list *p)
 {
     char dir[4096];
@@ -189,15 +211,21 @@ static int pairs_from_list(const char *path, pair_list *p)
         fprintf(stderr, "hx-calib: %s: %s\n", path, strerror(errno));
         return 1;
     }
-    char line[8192];
-    int lineno = 0, rc = 0;
-    while (rc == 0 && fgets(line, sizeof line, f) != NULL) {
+    /* names as long as a line: sscanf cannot cut one in two */
+    char line[8192], l[8192], r[8192], extra[2];
+    int lineno = 0, rc = 0, rd;
+    while (rc == 0 && (rd = read_line(f, line, sizeof line)) != 0) {
         lineno++;
+        if (rd < 0) {
+            fprintf(stderr, "hx-calib: %s:%d: line longer than %zu characters\n", path, lineno,
+                    sizeof line - 2);
+            rc = 1;
+            break;
+        }
         char *hash = strchr(line, '#');
         if (hash != NULL)
             *hash = '\0';
-        char l[4096], r[4096], extra[2];
-        int got = sscanf(line, "%4095s %4095s %1s", l, r, extra);
+        int got = sscanf(line, "%8191s %8191s %1s", l, r, extra);
         if (got <= 0)
             continue;
         if (got != 2) {
@@ -239,9 +267,10 @@ static void print_mat(const char *name, const double *a, int rows, int cols)
 static void print_rig(const hx_vision_calib *c)
 {
     const hx_stereo_rig *g = &c->rig;
-    printf("rectified rig: baseline %.4f (square_mm units; |T| = %.4f), fx %.3f fy %.3f px, "
+    printf("rectified rig: baseline %.4f %s (|T| = %.4f), fx %.3f fy %.3f px, "
            "cx %.3f cy %.3f px, cx_right %.3f px\n",
-           (double)g->baseline_mm, sqrt(c->T[0] * c->T[0] + c->T[1] * c->T[1] + c->T[2] * c->T[2]),
+           (double)g->baseline_mm, c->length_unit == HX_VISION_LENGTH_MM ? "mm" : "squares",
+           sqrt(c->T[0] * c->T[0] + c->T[1] * c->T[1] + c->T[2] * c->T[2]),
            (double)g->fx_px, (double)g->fy_px, (double)g->cx_px, (double)g->cy_px,
            (double)g->cx_right_px);
 }
@@ -250,7 +279,7 @@ static int cmd_stereo(int argc, char **argv)
 {
     hx_vision_calib_config cfg = hx_vision_calib_default_config();
     const char *lg = NULL, *rg = NULL, *list = NULL, *out = NULL;
-    int have_board = 0, have_square = 0, quiet = 0;
+    int have_board = 0, have_square = 0, squares = 0, quiet = 0;
     for (int i = 0; i < argc; i++) {
         const char *a = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -300,6 +329,8 @@ static int cmd_stereo(int argc, char **argv)
             list = v;
         } else if (strcmp(a, "--out") == 0) {
             out = v;
+        } else if (strcmp(a, "--squares") == 0) {
+            squares = 1;
         } else if (strcmp(a, "--free-k3") == 0) {
             cfg.fix_k3 = 0;
         } else if (strcmp(a, "--fix-intrinsic") == 0) {
@@ -313,8 +344,9 @@ static int cmd_stereo(int argc, char **argv)
         if (takes)
             i++;
     }
-    if (!have_board || !have_square || out == NULL) {
-        fprintf(stderr, "hx-calib: --board, --square-mm and --out are required (see --help)\n");
+    if (!have_board || have_square == squares || out == NULL) {
+        fprintf(stderr, "hx-calib: --board, --out and one of --square-mm (the size of a square, "
+                        "mm) or --squares (size unknown) are required (see --help)\n");
         return 2;
     }
     if ((list != NULL) == (lg != NULL || rg != NULL) || (list == NULL && (lg == NULL || rg == NULL))) {
@@ -328,8 +360,12 @@ static int cmd_stereo(int argc, char **argv)
     }
     if (!quiet) {
         cfg.note = print_note;
-        printf("%zu pairs, board %dx%d inner corners, square %g mm\n", pairs.n, cfg.board_cols,
-               cfg.board_rows, cfg.square_mm);
+        printf("%zu pairs, board %dx%d inner corners, ", pairs.n, cfg.board_cols,
+               cfg.board_rows);
+        if (squares)
+            printf("square size unknown: lengths in squares\n");
+        else
+            printf("square %g mm\n", cfg.square_mm);
     }
     hx_vision_calib calib;
     unsigned char *used = calloc(pairs.n + 1, 1);
@@ -347,11 +383,6 @@ static int cmd_stereo(int argc, char **argv)
         fprintf(stderr, "hx-calib: %s\n", err[0] ? err : hx_status_str(rc));
         return 1;
     }
-    rc = hx_vision_calib_save(out, &calib, err, sizeof err);
-    if (rc != HX_OK) {
-        fprintf(stderr, "hx-calib: %s\n", err[0] ? err : hx_status_str(rc));
-        return 1;
-    }
     printf("pairs used: %zu\n", n_used);
     printf("RMS reprojection error: %.4f px\n", calib.rms_px);
     printf("mean epipolar error: %.4f px (distance to the epipolar line, both images)\n",
@@ -364,6 +395,13 @@ static int cmd_stereo(int argc, char **argv)
         print_mat("R", calib.R, 3, 3);
         print_mat("T", calib.T, 1, 3);
         print_rig(&calib);
+    }
+    if (stdout_failed("stereo"))
+        return 1;
+    rc = hx_vision_calib_save(out, &calib, err, sizeof err);
+    if (rc != HX_OK) {
+        fprintf(stderr, "hx-calib: %s\n", err[0] ? err : hx_status_str(rc));
+        return 1;
     }
     printf("wrote %s\n", out);
     return stdout_failed("stereo");
@@ -392,8 +430,12 @@ static int cmd_show(int argc, char **argv)
         return 1;
     }
     /* NaN: not fitted from images (hx-render's sets) */
-    printf("image %dx%d px, square %g mm, RMS %s, epipolar %s\n", c.image_width,
-           c.image_height, c.square_mm, px_or_unknown(c.rms_px, rms),
+    printf("image %dx%d px, ", c.image_width, c.image_height);
+    if (c.length_unit == HX_VISION_LENGTH_MM)
+        printf("lengths in mm (square %g mm), ", c.square_mm);
+    else
+        printf("lengths in board squares (square size unknown), ");
+    printf("RMS %s, epipolar %s\n", px_or_unknown(c.rms_px, rms),
            px_or_unknown(c.epipolar_px, epi));
     print_rig(&c);
     return stdout_failed("show");
@@ -497,9 +539,15 @@ static int cmd_robot(int argc, char **argv)
     hx_vec3 *rob = NULL, *cam = NULL;
     size_t n = 0, cap = 0;
     char line[1024];
-    int lineno = 0, rc = 0, data_lines = 0;
-    while (rc == 0 && fgets(line, sizeof line, f) != NULL) {
+    int lineno = 0, rc = 0, data_lines = 0, rd;
+    while (rc == 0 && (rd = read_line(f, line, sizeof line)) != 0) {
         lineno++;
+        if (rd < 0) {
+            fprintf(stderr, "hx-calib: %s:%d: line longer than %zu characters\n", csv, lineno,
+                    sizeof line - 2);
+            rc = 1;
+            break;
+        }
         char *hash = strchr(line, '#');
         if (hash != NULL)
             *hash = '\0';

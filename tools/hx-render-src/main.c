@@ -8,6 +8,7 @@
  */
 #include "calib.h"
 #include "camera_sim.h"
+#include "detect.h"
 #include "render.h"
 #include "truth.h"
 
@@ -100,8 +101,6 @@ static int parse_u64(const char *s, uint64_t *v)
     return 0;
 }
 
-static const char *const marker_names[HX_MARKER_COUNT] = {"blue", "red", "yellow", "green"};
-
 static void write_json(FILE *f, const hx_pose *pose, uint64_t frame,
                        const hx_render_config *cfg, const hx_render_stereo *rig,
                        const hx_render_truth *t, int board)
@@ -136,7 +135,7 @@ static void write_json(FILE *f, const hx_pose *pose, uint64_t frame,
         fputs("  \"markers\": [\n", f);
         for (int m = 0; m < HX_MARKER_COUNT; m++) {
             fprintf(f, "    {\"name\": \"%s\", \"tag_id\": %d, \"o_mm\": [%.6f, %.6f, %.6f]",
-                    marker_names[m], m, (double)t->markers_o.p_mm[m].x,
+                    hx_marker_name(m), m, (double)t->markers_o.p_mm[m].x,
                     (double)t->markers_o.p_mm[m].y, (double)t->markers_o.p_mm[m].z);
             for (int s = 0; s < 2; s++) {
                 const hx_render_view_truth *v = &t->view[s];
@@ -210,6 +209,7 @@ static int to_vision_calib(const char *path, const hx_camsim_calib *c, hx_vision
     v->image_width = c->image_width;
     v->image_height = c->image_height;
     v->square_mm = c->square_mm;
+    v->length_unit = HX_VISION_LENGTH_MM; /* the simulation's lengths */
     memcpy(v->K, c->K, sizeof v->K);
     for (int s = 0; s < 2; s++) {
         memcpy(v->D[s], c->D[s], sizeof c->D[s]);
