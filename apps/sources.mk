@@ -14,6 +14,6 @@ apps/hx-pose_LDLIBS = $(VISION_LDLIBS)
 # (sim/camera_truth.h), one of its three camera drivers.
 PROGRAMS += apps/hexa-ctl
 apps/hexa-ctl_SRCS := apps/hexa-ctl-src/main.c apps/hexa-ctl-src/config.c \
-	apps/hexa-ctl-src/sequencer.c apps/hexa-ctl-src/vision_worker.c
+	apps/hexa-ctl-src/sequencer.c apps/hexa-ctl-src/stop.c apps/hexa-ctl-src/vision_worker.c
 apps/hexa-ctl_LIBS = $(VISION_A) $(SIM_A)
 apps/hexa-ctl_LDLIBS = $(SIM_LDLIBS) -lpthread

@@ -6,6 +6,7 @@
 #include "hexavis/status.h"
 
 #include <errno.h>
+#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -383,8 +384,10 @@ static int apply_key(load_ctx *x, const char *sec, const char *key, const char *
     } else if (strcmp(sec, "double_loop") == 0) {
         if (strcmp(key, "ki_per_s") == 0)
             return get_float(x, key, v, 0.0f, 1000.0f, &c->dloop_ki_per_s);
+        /* 0 would leave the PID no output range (hx_pid_init refuses
+         * min == max); no correction is ki_per_s = 0. */
         if (strcmp(key, "limit_deg") == 0)
-            return get_float(x, key, v, 0.0f, 30.0f, &c->dloop_limit_deg);
+            return get_float(x, key, v, 1e-4f, 30.0f, &c->dloop_limit_deg);
     } else if (strcmp(sec, "vision") == 0) {
         if (strcmp(key, "camera") == 0) {
             if (strcmp(v, "sim") == 0)
@@ -583,6 +586,39 @@ static void describe_geometry(const ctl_config *c, int rc, char *msg, size_t siz
         snprintf(msg + len, size - len, " together are not a usable robot: %s", why);
 }
 
+uint32_t ctl_config_period_us(const ctl_config *c)
+{
+    return (uint32_t)lround(1e6 / (double)c->rate_hz);
+}
+
+hx_pid_config ctl_config_joint_pid(const ctl_config *c, int arm)
+{
+    const ctl_joint *j = &c->joint[arm];
+    hx_pid_config p = hx_pid_default_config();
+    p.kp = j->kp;
+    p.ki_per_s = j->ki_per_s;
+    p.kd_s = j->kd_s;
+    p.tau_s = j->tau_s;
+    p.dt_s = (float)ctl_config_period_us(c) * 1e-6f;
+    p.output_min = -j->torque_limit_nm;
+    p.output_max = j->torque_limit_nm;
+    p.integral_min = -j->integral_limit_nm;
+    p.integral_max = j->integral_limit_nm;
+    return p;
+}
+
+hx_pid_config ctl_config_dloop_pid(const ctl_config *c)
+{
+    hx_pid_config p = hx_pid_default_config();
+    p.kp = 0.0f;
+    p.ki_per_s = c->dloop_ki_per_s;
+    p.kd_s = 0.0f;
+    p.dt_s = (float)ctl_config_period_us(c) * 1e-6f;
+    p.output_max = p.integral_max = c->dloop_limit_deg * DEG;
+    p.output_min = p.integral_min = -p.output_max;
+    return p;
+}
+
 int ctl_config_finish(ctl_config *c, char *msg, size_t msg_size)
 {
     char loc[CTL_PATH_MAX + 16];
@@ -598,7 +634,7 @@ int ctl_config_finish(ctl_config *c, char *msg, size_t msg_size)
         snprintf(msg, msg_size, "[outer] settings rejected (gain 0..1, positive steps and bounds)");
         return -1;
     }
-    if ((float)c->pdo_deadline_us * 1e-6f >= 1.0f / c->rate_hz) {
+    if (c->pdo_deadline_us >= ctl_config_period_us(c)) {
         const ctl_key_set *k = ctl_config_key(c, "bus", "pdo_deadline_us");
         if (k == NULL || k->line == 0)
             k = ctl_config_key(c, "loop", "rate_hz");

@@ -9,6 +9,7 @@
 
 #include "hexavis/kinematics.h"
 #include "hexavis/outer.h"
+#include "hexavis/pid.h"
 #include "hexavis/pose.h"
 
 #include <stdbool.h>
@@ -95,7 +96,7 @@ typedef struct ctl_config {
     uint32_t vision_timeout_ms;  /* a measurement not back in this is a camera failure */
     /* [double_loop] */
     float dloop_ki_per_s;        /* rad of correction per (rad of encoder error s) */
-    float dloop_limit_deg;       /* |correction| bound, arm degrees */
+    float dloop_limit_deg;       /* |correction| bound, arm degrees, > 0 */
     /* [vision] */
     ctl_camera camera;
     char camera_left[CTL_PATH_MAX], camera_right[CTL_PATH_MAX]; /* sim: the truth object */
@@ -138,6 +139,16 @@ const ctl_key_set *ctl_config_key(const ctl_config *c, const char *section, cons
 const char *ctl_mode_str(ctl_mode m);
 const char *ctl_control_str(ctl_control c);
 bool ctl_control_is_hybrid(ctl_control c);
+
+/* The SYNC period: 1/rate_hz rounded to whole microseconds, as 0x1006
+ * holds it.  The PIDs' fixed step is this period, not 1/rate_hz. */
+uint32_t ctl_config_period_us(const ctl_config *c);
+
+/* What hx_pid_init() takes for arm `arm`'s PID (motor N m on arm rad), and
+ * for the double loop's outer integral (arm rad of correction on arm rad of
+ * encoder error, bounded by limit_deg); the step is the SYNC period. */
+hx_pid_config ctl_config_joint_pid(const ctl_config *c, int arm);
+hx_pid_config ctl_config_dloop_pid(const ctl_config *c);
 
 /*
  * Geometry re-centred and checked, limits sane; msg says what is wrong and,

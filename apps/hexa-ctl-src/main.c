@@ -23,6 +23,7 @@
  */
 #include "config.h"
 #include "sequencer.h"
+#include "stop.h"
 #include "vision_worker.h"
 
 #include "hexavis/co_402.h"
@@ -116,14 +117,41 @@ static int arm_of_node(uint8_t node)
     return -1;
 }
 
-static void send_frame(const hx_can_frame *f)
+/* A bus-off fails every send and an interface gone down every receive, for
+ * as long as it lasts: each cause is a fault once, then only counted (the
+ * summary at the end gives the counts). */
+static ctl_causes send_errors, recv_errors;
+
+static void bus_error(ctl_causes *c, const char *what, int err)
+{
+    if (ctl_causes_add(c, err)) {
+        char msg[200];
+        fault("%s: %s", what, hx_can_socketcan_strerror(err, cfg.iface, msg, sizeof msg));
+    }
+}
+
+static void report_bus_errors(const ctl_causes *c, const char *what)
+{
+    for (int k = 0; k < c->n; k++)
+        if (c->count[k] > 1) {
+            char msg[200];
+            fprintf(stderr, "hexa-ctl: %s failed %lu times in all: %s\n", what, c->count[k],
+                    hx_can_socketcan_strerror(c->code[k], cfg.iface, msg, sizeof msg));
+        }
+    if (c->others > 0)
+        fprintf(stderr, "hexa-ctl: %s failed %lu more times, for other causes\n", what, c->others);
+}
+
+/* 0 or the driver's negative errno. */
+static int send_frame(const hx_can_frame *f)
 {
     int err = hx_can_send(bus, f, 1000);
     if (err != 0) {
-        char msg[200];
-        fault("send 0x%03X: %s", (unsigned)f->id,
-              hx_can_socketcan_strerror(err, cfg.iface, msg, sizeof msg));
+        char what[32];
+        snprintf(what, sizeof what, "send 0x%03X", (unsigned)f->id);
+        bus_error(&send_errors, what, err);
     }
+    return err;
 }
 
 /* ---- receive path: only stores, except EMCY which is reported at once -- */
@@ -154,12 +182,10 @@ static void dispatch(const hx_can_frame *f)
     }
 }
 
-/* Receive until `until` (absolute) or until stop() says enough. */
-static int pump_until(uint64_t until, bool (*stop)(void))
+/* Receive until `until` (absolute). */
+static int pump_until(uint64_t until)
 {
     for (;;) {
-        if (stop != NULL && stop())
-            return 0;
         uint64_t now = now_ns();
         int64_t wait_us = now >= until ? 0 : (int64_t)((until - now + 999) / 1000);
         hx_can_frame f;
@@ -170,8 +196,7 @@ static int pump_until(uint64_t until, bool (*stop)(void))
             continue;
         }
         if (err != 0) {
-            char msg[200];
-            fault("receive: %s", hx_can_socketcan_strerror(err, cfg.iface, msg, sizeof msg));
+            bus_error(&recv_errors, "receive", err);
             return err;
         }
         dispatch(&f);
@@ -212,7 +237,7 @@ static int boot_all(void)
             return -1;
         if (busy == 0)
             break;
-        pump_until(now_ns() + 1000000u, NULL);
+        pump_until(now_ns() + 1000000u);
     }
     int failed = 0;
     for (int i = 0; i < N; i++) {
@@ -283,9 +308,11 @@ static void log_pose(hx_host_out *o, const hx_pose *p)
                        p->gamma_rad * RAD2DEG);
 }
 
-static void log_measurement(hx_host_out *o, const ctl_vision_reply *r, bool used,
+/* taken: the sequencer took the reply (false: late, its target given up). */
+static void log_measurement(hx_host_out *o, const ctl_vision_reply *r, bool taken,
                             const ctl_seq_update *up, double t_s)
 {
+    const bool used = taken && r->status == 0 && r->accepted;
     /* the reason is free text: quoted, its quotes doubled (RFC 4180) */
     char reason[2 * sizeof r->reason + 1];
     size_t n = 0;
@@ -298,7 +325,7 @@ static void log_measurement(hx_host_out *o, const ctl_vision_reply *r, bool used
     hx_host_out_printf(o, "%.6f,%llu,%d,%d,%s,\"%s\"", t_s,
                        (unsigned long long)(r->status == 0 ? r->grab_cycle : r->job.cycle),
                        r->job.point, r->job.iteration,
-                       r->status != 0 ? "failed" : used ? "ok" : "rejected", reason);
+                       !taken ? "late" : r->status != 0 ? "failed" : used ? "ok" : "rejected", reason);
     log_pose(o, &r->job.desired);
     log_pose(o, &r->raw);
     log_pose(o, &r->measured);
@@ -402,7 +429,11 @@ static void usage(FILE *f)
           "enable them and run six fixed-step PIDs on the arm angles from its own SYNC;\n"
           "theta_r is the inverse kinematics of the reference pose x_r, which the\n"
           "vision outer loop corrects from the cameras' x_c (hybrid modes).  Faults,\n"
-          "SIGINT and SIGTERM quick-stop every drive.\n"
+          "SIGINT and SIGTERM quick-stop every drive, the end of the trajectory\n"
+          "disables operation; the stop is sent every cycle until each drive confirms\n"
+          "it or [loop] stop_timeout_ms passes, and drives that did not are named.\n"
+          "After a bus-off it reaches the drives only once the controller restarts,\n"
+          "so stop_timeout_ms should exceed the interface's restart-ms.\n"
           "  -c, --config FILE     INI settings (apps/hexa-ctl.ini documents every key)\n"
           "Each option below sets the key named, with its parsing and range, over FILE:\n"
           "  -i, --iface IFACE     [bus] iface: CAN interface (default vcan0)\n"
@@ -429,9 +460,13 @@ static void usage(FILE *f)
           "                        state (move, dwell, measure, wait, correct,\n"
           "                        helix, hold, done; - outside the run)\n"
           "      --vision-log FILE CSV, one row per measurement: x_d, x_c before and\n"
-          "                        after adjustment, x_r after the update, J, timing\n"
-          "  -h, --help            this text\n"
-          "Logs: each is written to .FILE.part-XXXXXX beside FILE (created, with its\n"
+          "                        after adjustment, x_r after the update, J, timing;\n"
+          "                        status ok, rejected, failed, or late (back after\n"
+          "                        its target was given up: not used, not counted)\n"
+          "  -h, --help            this text\n",
+          f);
+    /* two strings: C99 promises 4095 characters to one */
+    fputs("Logs: each is written to .FILE.part-XXXXXX beside FILE (created, with its\n"
           "header, before the bus is opened: a directory that is missing or takes no\n"
           "file is exit 2) and renamed over FILE when the run ends, however it ends\n"
           "(done, signal or fault: a fault's log is kept), once the control loop has\n"
@@ -446,10 +481,12 @@ static void usage(FILE *f)
           "quick stop; 1 a fault (heartbeat lost, EMCY, drive fault, following error,\n"
           "unreachable pose, bus-off, TPDOs lost) after a quick stop; 2 usage or\n"
           "configuration error (FILE:LINE: reason, or the option); 3 bring-up failed\n"
-          "(bus, boot, enable); 4 a log or the video could not be written (after a\n"
-          "quick stop if the drives were moving).  The first cause decides.  A camera\n"
-          "that fails or a measurement that is rejected leaves the loop PID-only for\n"
-          "that target; they are counted and reported, not faults.\n",
+          "(bus, boot, or any fault before all six drives are in Operation enabled,\n"
+          "[loop] enable_timeout_ms passing included: then after a quick stop);\n"
+          "4 a log or the video could not be written (after a quick stop if the\n"
+          "drives were moving).  The first cause decides.  A camera that fails or a\n"
+          "measurement that is rejected leaves the loop PID-only for that target;\n"
+          "they are counted and reported, not faults.\n",
           f);
 }
 
@@ -652,28 +689,11 @@ int main(int argc, char **argv)
             fprintf(stderr, "hexa-ctl: node %u: TPDO1 monitor set-up failed\n", cfg.nodes[i]);
             return abandon(EXIT_BRINGUP);
         }
-        hx_pid_config pc = hx_pid_default_config();
-        const ctl_joint *j = &cfg.joint[i];
-        pc.kp = j->kp;
-        pc.ki_per_s = j->ki_per_s;
-        pc.kd_s = j->kd_s;
-        pc.tau_s = j->tau_s;
-        pc.dt_s = 1.0f / cfg.rate_hz;
-        pc.output_min = -j->torque_limit_nm;
-        pc.output_max = j->torque_limit_nm;
-        pc.integral_min = -j->integral_limit_nm;
-        pc.integral_max = j->integral_limit_nm;
+        hx_pid_config pc = ctl_config_joint_pid(&cfg, i), dc = ctl_config_dloop_pid(&cfg);
         if ((err = hx_pid_init(&pid[i], &pc)) != HX_OK) {
             fprintf(stderr, "hexa-ctl: joint %d: PID settings rejected: %s\n", i + 1, hx_status_str(err));
             return abandon(EXIT_USAGE);
         }
-        hx_pid_config dc = hx_pid_default_config();
-        dc.kp = 0.0f;
-        dc.ki_per_s = cfg.dloop_ki_per_s;
-        dc.kd_s = 0.0f;
-        dc.dt_s = pc.dt_s;
-        dc.output_max = dc.integral_max = (float)(cfg.dloop_limit_deg / RAD2DEG);
-        dc.output_min = dc.integral_min = -dc.output_max;
         if ((err = hx_pid_init(&dloop[i], &dc)) != HX_OK) {
             fprintf(stderr, "hexa-ctl: [double_loop] settings rejected: %s\n", hx_status_str(err));
             return abandon(EXIT_USAGE);
@@ -687,9 +707,8 @@ int main(int argc, char **argv)
         return abandon(EXIT_BRINGUP);
     }
     hx_sync_config syc = hx_sync_default_config();
-    uint64_t period_ns = (uint64_t)llround(1e9 / (double)cfg.rate_hz);
-    syc.period_us = (uint32_t)(period_ns / 1000u);
-    period_ns = (uint64_t)syc.period_us * 1000u;
+    syc.period_us = ctl_config_period_us(&cfg);
+    const uint64_t period_ns = (uint64_t)syc.period_us * 1000u;
     hx_sync_init(&sync_prod, &syc);
     if (vision != NULL) {
         int vrc = ctl_vision_begin(vision, msg, sizeof msg);
@@ -730,8 +749,9 @@ int main(int argc, char **argv)
     stat_acc st_period = {0}, st_wake = {0}, st_cycle = {0};
     int exit_code = EXIT_DONE;
     bool log_reported = false, vlog_reported = false;
-    bool normal_end = false, stop_requested = false;
-    const char *stop_reason = NULL;
+    bool normal_end = false, bus_off = false;
+    ctl_stop stop = CTL_STOP_QUICK;
+    unsigned stop_sent[N] = {0}; /* cycles the stop went out to each drive */
     float fe_limit = (float)(cfg.following_error_deg / RAD2DEG);
     const double rad_per_count = TWO_PI / (double)cfg.counts_per_arm_rev;
 
@@ -774,7 +794,7 @@ int main(int argc, char **argv)
                 continue;
             }
             if (err != 0) {
-                fault("receive: %s", hx_can_socketcan_strerror(err, cfg.iface, msg, sizeof msg));
+                bus_error(&recv_errors, "receive", err);
                 break;
             }
             dispatch(&f);
@@ -830,26 +850,40 @@ int main(int argc, char **argv)
         }
         hx_can_bus_state bs;
         hx_can_err_counters ec;
-        if (hx_can_get_state(bus, &bs, &ec) == 0 && bs == HX_CAN_STATE_BUS_OFF)
+        bool was_off = bus_off;
+        bus_off = hx_can_get_state(bus, &bs, &ec) == 0 && bs == HX_CAN_STATE_BUS_OFF;
+        if (bus_off && !was_off)
             fault("CAN bus-off on %s (TEC %u, REC %u)", cfg.iface, ec.tx_errors, ec.rx_errors);
+        else if (was_off && !bus_off)
+            fprintf(stderr, "hexa-ctl: t=%.6f s: %s is back from bus-off\n", t_rel(now), cfg.iface);
 
-        /* Phase changes. */
-        if (ph != PH_STOP && (fault_count > 0 || got_signal || normal_end)) {
-            stop_requested = true;
-            stop_reason = fault_count > 0 ? "fault" : got_signal ? (got_signal == SIGINT ? "SIGINT" : "SIGTERM") : "done";
-            ph = PH_STOP;
-            phase_ns = now;
-            for (int i = 0; i < N; i++) {
-                hx_402_state s = hx_402_decode(drv[i].statusword);
-                if (s == HX_402_FAULT || s == HX_402_FAULT_REACTION_ACTIVE)
-                    continue; /* a request in Fault would reset it */
-                if (normal_end)
-                    hx_402_request(&drv[i], HX_402_SWITCHED_ON);
-                else
-                    hx_402_quick_stop(&drv[i]);
+        /* Phase changes: a fault before all six drives are enabled fails the
+         * bring-up; a fault or signal during a disable makes it a quick stop. */
+        if (ph == PH_ENABLE && fault_count > 0 && exit_code == EXIT_DONE)
+            exit_code = EXIT_BRINGUP;
+        if (fault_count > 0 || got_signal || normal_end) {
+            ctl_stop want = ctl_stop_choose(normal_end, fault_count > 0, got_signal != 0);
+            if (ph != PH_STOP || want != stop) {
+                const char *reason = fault_count > 0 ? "fault"
+                                     : got_signal     ? (got_signal == SIGINT ? "SIGINT" : "SIGTERM")
+                                                      : "done";
+                fprintf(stderr, "hexa-ctl: t=%.6f s: %s%s: %s every drive\n", t_rel(now_ns()), reason,
+                        ph == PH_STOP ? " while disabling operation" : "",
+                        want == CTL_STOP_DISABLE ? "disabling operation on" : "quick stop on");
+                ph = PH_STOP;
+                stop = want;
+                phase_ns = now;
+                memset(stop_sent, 0, sizeof stop_sent);
+                for (int i = 0; i < N; i++) {
+                    hx_402_state s = hx_402_decode(drv[i].statusword);
+                    if (s == HX_402_FAULT || s == HX_402_FAULT_REACTION_ACTIVE)
+                        continue; /* a request in Fault would reset it */
+                    if (want == CTL_STOP_DISABLE)
+                        hx_402_request(&drv[i], HX_402_SWITCHED_ON);
+                    else
+                        hx_402_quick_stop(&drv[i]);
+                }
             }
-            fprintf(stderr, "hexa-ctl: t=%.6f s: %s: %s every drive\n", t_rel(now_ns()), stop_reason,
-                    normal_end ? "disabling operation on" : "quick stop on");
         }
 
         /* References and torques. */
@@ -863,18 +897,18 @@ int main(int argc, char **argv)
                 if (vr.status == 0 && cycle - vr.grab_cycle < DESIRED_RING)
                     vr.job.desired = desired_ring[vr.grab_cycle % DESIRED_RING];
                 bool ok = vr.status == 0 && vr.accepted;
-                if (vr.status != 0)
-                    n_meas_failed++;
-                else if (!vr.accepted)
-                    n_meas_rejected++;
-                else
-                    n_meas++;
                 ctl_seq_update up;
-                ctl_seq_measured(&seq, t_run, ok, &vr.job.desired, &vr.measured, &up);
-                n_converged += ok && up.step.converged;
-                n_exhausted += ok && up.step.exhausted;
+                /* late (its target timed out, or the helix ended): only logged */
+                bool taken = ctl_seq_measured(&seq, t_run, ok, &vr.job.desired, &vr.measured, &up);
+                if (taken) {
+                    n_meas_failed += vr.status != 0;
+                    n_meas_rejected += vr.status == 0 && !vr.accepted;
+                    n_meas += ok;
+                    n_converged += ok && up.step.converged;
+                    n_exhausted += ok && up.step.exhausted;
+                }
                 if (out_vlog.f != NULL) {
-                    log_measurement(&out_vlog, &vr, ok, &up, t_rel(sync_ns));
+                    log_measurement(&out_vlog, &vr, taken, &up, t_rel(sync_ns));
                     check_log("--vision-log", &out_vlog, &vlog_reported, ph == PH_STOP, &exit_code);
                 }
             } else if (vision != NULL && ctl_vision_busy(vision) && seq.state == CTL_SEQ_WAIT &&
@@ -895,11 +929,10 @@ int main(int argc, char **argv)
                     ctl_seq_submitted(&seq);
                     vision_sent_ns = now;
                 } else if (vision == NULL || ctl_vision_busy(vision)) {
-                    /* no camera, or one stuck on a timed-out job: this target goes without */
+                    /* no camera, or one stuck on a timed-out job: this target
+                     * (on the helix, the rest of it) goes without */
                     n_no_vision++;
-                    ctl_seq_update up;
-                    ctl_seq_submitted(&seq);
-                    ctl_seq_measured(&seq, t_run, false, &so.desired, &so.desired, &up);
+                    ctl_seq_no_camera(&seq, t_run);
                 }
             }
             float th[N];
@@ -951,6 +984,12 @@ int main(int argc, char **argv)
             if (rc == HX_ETIMEOUT && ph != PH_STOP)
                 fault("node %u (arm %d): CiA 402 transition %s timed out (state %s)", cfg.nodes[i],
                       i + 1, hx_402_transition_str(out.failed), hx_402_state_str(out.state));
+            else if (rc == HX_ETIMEOUT)
+                fprintf(stderr,
+                        "hexa-ctl: t=%.6f s: node %u (arm %d): CiA 402 transition %s not confirmed "
+                        "in %u ms (state %s); the stop is still sent\n",
+                        t_rel(now), cfg.nodes[i], i + 1, hx_402_transition_str(out.failed),
+                        c402.transition_timeout_ms, hx_402_state_str(out.state));
             if ((out.events & HX_402_EV_FAULT) && ph != PH_STOP)
                 fault("node %u (arm %d): drive fault (statusword 0x%04X)", cfg.nodes[i], i + 1,
                       drv[i].statusword);
@@ -967,13 +1006,15 @@ int main(int argc, char **argv)
             int64_t vals[2] = {out.controlword, out.target_torque};
             hx_can_frame rf;
             if (hx_pdo_frame_pack(hx_co_cob_id(HX_CO_FC_RPDO1, cfg.nodes[i]),
-                                  &bootcfg[i].pdos[HX_BOOT_PDO_RPDO1].map, vals, &rf) == HX_OK)
-                send_frame(&rf);
+                                  &bootcfg[i].pdos[HX_BOOT_PDO_RPDO1].map, vals, &rf) == HX_OK &&
+                send_frame(&rf) == 0 && ph == PH_STOP)
+                stop_sent[i]++;
         }
         uint64_t end = now_ns();
         double cyc_us = (double)(end - sync_ns) * 1e-3;
         acc_add(&st_cycle, cyc_us);
-        if (end > sync_ns + period_ns)
+        /* against the next SYNC's due time: sync_ns is already late by the wake-up */
+        if (end > hx_sync_next_due_ns(&sync_prod))
             late_rpdo++;
 
         if (out_log.f != NULL) {
@@ -997,7 +1038,7 @@ int main(int argc, char **argv)
         if (ph == PH_ENABLE) {
             int n_en = 0;
             for (int i = 0; i < N; i++) n_en += enabled[i];
-            if (n_en == N) {
+            if (n_en == N && fault_count == 0) {
                 /* Start from where the plate is: FK of the arm angles now. */
                 hx_kin_config kc = hx_kin_default_config();
                 hx_pose p;
@@ -1016,38 +1057,34 @@ int main(int argc, char **argv)
                         "(%.2f, %.2f, %.2f mm)\n",
                         t_rel(now), ctl_control_str(cfg.control), ctl_mode_str(cfg.mode),
                         (double)p.x_mm, (double)p.y_mm, (double)p.z_mm);
-            } else if (now - phase_ns > (uint64_t)cfg.enable_timeout_ms * 1000000u) {
+            } else if (n_en < N && now - phase_ns > (uint64_t)cfg.enable_timeout_ms * 1000000u) {
                 fault("only %d of 6 drives reached Operation enabled in %u ms", n_en,
                       cfg.enable_timeout_ms);
-                exit_code = EXIT_BRINGUP;
             }
         } else if (ph == PH_STOP) {
-            bool settled = true;
-            for (int i = 0; i < N; i++) {
-                if (miss[i] > 2)
-                    continue; /* gone: nothing to wait for */
-                hx_402_state s = hx_402_decode(drv[i].statusword);
-                bool ok = normal_end && !fault_count
-                              ? s == HX_402_SWITCHED_ON || s == HX_402_READY_TO_SWITCH_ON ||
-                                    s == HX_402_SWITCH_ON_DISABLED || s == HX_402_FAULT
-                              : s == HX_402_QUICK_STOP_ACTIVE || s == HX_402_SWITCH_ON_DISABLED ||
-                                    s == HX_402_FAULT || s == HX_402_READY_TO_SWITCH_ON;
-                settled = settled && ok;
-            }
-            bool timed_out = now - phase_ns > (uint64_t)cfg.stop_timeout_ms * 1000000u;
-            if (settled || timed_out) {
+            ctl_stop_drive sd[N];
+            for (int i = 0; i < N; i++)
+                sd[i] = (ctl_stop_drive){have_theta[i] ? hx_402_decode(drv[i].statusword)
+                                                             : HX_402_UNKNOWN,
+                                         miss[i] > 2, stop_sent[i]};
+            unsigned unconfirmed = 0;
+            bool settled = ctl_stop_settled(stop, bus_off, sd, N, &unconfirmed);
+            if (settled || now - phase_ns > (uint64_t)cfg.stop_timeout_ms * 1000000u) {
                 for (int i = 0; i < N; i++)
-                    fprintf(stderr, "hexa-ctl: node %u (arm %d): %s%s\n", cfg.nodes[i], i + 1,
-                            hx_402_state_str(hx_402_decode(drv[i].statusword)),
-                            miss[i] > 2 ? " (last seen; no TPDO now)" : "");
-                if (timed_out && !settled)
-                    fprintf(stderr, "hexa-ctl: not every drive confirmed the stop within %u ms\n",
-                            cfg.stop_timeout_ms);
+                    fprintf(stderr, "hexa-ctl: node %u (arm %d): %s%s%s\n", cfg.nodes[i], i + 1,
+                            have_theta[i] ? hx_402_state_str(sd[i].seen) : "no TPDO1 ever",
+                            have_theta[i] && sd[i].gone ? " (last seen; no TPDO now)" : "",
+                            unconfirmed & (1u << i) ? ", stop not confirmed" : "");
+                if (unconfirmed != 0 && settled)
+                    fprintf(stderr, "hexa-ctl: not every drive confirmed the stop: those named "
+                                    "sent no TPDO1 after it went out\n");
+                else if (unconfirmed != 0)
+                    fprintf(stderr, "hexa-ctl: not every drive confirmed the stop within %u ms%s\n",
+                            cfg.stop_timeout_ms, bus_off ? " (the bus is still off)" : "");
                 break;
             }
         }
     }
-    (void)stop_requested;
     hx_can_flush(bus, 100000);
 
     /* Timing. */
@@ -1063,7 +1100,7 @@ int main(int argc, char **argv)
             "RPDO mean %.1f max %.1f us; missed cycles %llu (SYNC slots skipped %llu, RPDOs after "
             "the next SYNC %llu); TPDO deadline misses %u; CAN tx %llu rx %llu queued %llu "
             "dropped %llu\n",
-            (unsigned long long)cycle, (double)cfg.rate_hz, (unsigned long long)(period_ns / 1000),
+            (unsigned long long)cycle, 1e9 / (double)period_ns, (unsigned long long)(period_ns / 1000),
             st_period.n ? st_period.sum / (double)st_period.n : 0.0, st_period.min, st_period.max,
             st_wake.n ? st_wake.sum / (double)st_wake.n : 0.0, hist_pct(wake_hist, st_wake.n, 0.99),
             st_wake.max, st_cycle.n ? st_cycle.sum / (double)st_cycle.n : 0.0, st_cycle.max,
@@ -1071,6 +1108,8 @@ int main(int argc, char **argv)
             (unsigned long long)late_rpdo, (unsigned)pdo_missed,
             (unsigned long long)cs.tx_frames, (unsigned long long)cs.rx_frames,
             (unsigned long long)cs.tx_queued, (unsigned long long)cs.tx_dropped);
+    report_bus_errors(&send_errors, "send");
+    report_bus_errors(&recv_errors, "receive");
     if (hybrid)
         fprintf(stderr,
                 "hexa-ctl: vision: %u measurements used, %u failed, %u rejected, %u timed out, "
@@ -1094,13 +1133,14 @@ int main(int argc, char **argv)
     bus_open = false;
     if (out_failed && exit_code == EXIT_DONE && fault_count == 0)
         exit_code = EXIT_OUTPUT;
-    const char *end_how = normal_end ? "trajectory done, operation disabled"
-                                     : "stopped by signal after a quick stop";
+    const char *end_how = stop == CTL_STOP_DISABLE ? "trajectory done, operation disabled"
+                                                   : "stopped by signal after a quick stop";
     if (fault_count > 0) {
         if (exit_code == EXIT_DONE)
             exit_code = EXIT_FAULT;
-        fprintf(stderr, "hexa-ctl: t=%.6f s: stopped on a fault: %s (exit %d)\n", t_rel(now_ns()),
-                first_fault, exit_code);
+        fprintf(stderr, "hexa-ctl: t=%.6f s: stopped on a fault%s: %s (exit %d)\n", t_rel(now_ns()),
+                exit_code == EXIT_BRINGUP ? " before all six drives were enabled" : "", first_fault,
+                exit_code);
     } else if (exit_code == EXIT_OUTPUT) {
         fprintf(stderr, "hexa-ctl: t=%.6f s: %s, but an output file could not be written (exit %d)\n",
                 t_rel(now_ns()), end_how, exit_code);

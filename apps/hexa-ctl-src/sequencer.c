@@ -169,7 +169,7 @@ void ctl_seq_advance(ctl_seq *s, double t_s, ctl_seq_out *out)
             break;
         }
         hx_traj_helix(&s->traj, (float)u, &out->desired);
-        out->want_measurement = s->vision && !s->helix_pending;
+        out->want_measurement = s->vision && !s->helix_pending && !s->helix_blind;
         break;
     }
     case CTL_SEQ_HOLD:
@@ -210,7 +210,7 @@ void ctl_seq_submitted(ctl_seq *s)
         s->helix_pending = true;
 }
 
-void ctl_seq_measured(ctl_seq *s, double t_s, bool ok, const hx_pose *desired,
+bool ctl_seq_measured(ctl_seq *s, double t_s, bool ok, const hx_pose *desired,
                       const hx_pose *measured, ctl_seq_update *up)
 {
     memset(up, 0, sizeof *up);
@@ -218,7 +218,7 @@ void ctl_seq_measured(ctl_seq *s, double t_s, bool ok, const hx_pose *desired,
     s->helix_pending = false;
     if (!on_helix && s->state != CTL_SEQ_WAIT) {
         hx_outer_reference(&s->outer, desired, &up->reference_after);
-        return; /* late: the target it was for is behind us */
+        return false;
     }
     if (ok && hx_outer_update(&s->outer, desired, measured, &up->step) == HX_OK)
         blend_in(s, t_s);
@@ -226,7 +226,7 @@ void ctl_seq_measured(ctl_seq *s, double t_s, bool ok, const hx_pose *desired,
         ok = false;
     hx_outer_reference(&s->outer, desired, &up->reference_after);
     if (on_helix)
-        return;
+        return true;
     s->iteration++;
     if (!ok || up->step.converged || up->step.exhausted) {
         target_finished(s, t_s);
@@ -234,4 +234,13 @@ void ctl_seq_measured(ctl_seq *s, double t_s, bool ok, const hx_pose *desired,
         s->state = CTL_SEQ_CORRECT;
         s->t0_s = t_s;
     }
+    return true;
+}
+
+void ctl_seq_no_camera(ctl_seq *s, double t_s)
+{
+    if (s->state == CTL_SEQ_HELIX)
+        s->helix_blind = true;
+    else if (s->state == CTL_SEQ_MEASURE)
+        target_finished(s, t_s);
 }

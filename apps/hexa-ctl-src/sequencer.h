@@ -13,8 +13,8 @@
  * correction_s, settle, measure again, until converged, the iteration cap,
  * or a failed measurement (the rest of that target is PID-only).  On the
  * helix itself the loop measures whenever the camera is free and blends
- * each update in while the plate moves.  Without vision each target simply
- * dwells for its time.
+ * each update in while the plate moves (once it finds no camera there, not
+ * at all).  Without vision each target simply dwells for its time.
  */
 #ifndef HEXA_CTL_SEQUENCER_H
 #define HEXA_CTL_SEQUENCER_H
@@ -52,6 +52,7 @@ typedef struct ctl_seq {
     double off_t0_s;
     bool on_helix_start;     /* the target being iterated on is the helix's start */
     bool helix_pending;      /* on the helix: a measurement is in progress */
+    bool helix_blind;        /* on the helix: no camera, nothing more is asked */
 } ctl_seq;
 
 /* What the sequencer gives the control loop each cycle. */
@@ -84,11 +85,20 @@ void ctl_seq_submitted(ctl_seq *s);
 
 /*
  * A measurement came back: ok with x_c measured for the x_d it was taken
- * at; or failed (camera, detection, rejected), after which this target
- * carries on without vision.
+ * at; or failed (camera, detection, rejected, or not back in time), after
+ * which this target carries on without vision.  Returns false when it is
+ * late: the target it was for is behind us (it timed out, or the helix
+ * ended while it was taken); it then changes nothing.
  */
-void ctl_seq_measured(ctl_seq *s, double t_s, bool ok, const hx_pose *desired,
+bool ctl_seq_measured(ctl_seq *s, double t_s, bool ok, const hx_pose *desired,
                       const hx_pose *measured, ctl_seq_update *up);
+
+/*
+ * The measurement wanted cannot be asked for: no camera, or one still busy
+ * with a job that timed out.  The target carries on without vision; on the
+ * helix, so does the rest of the helix (nothing more is asked there).
+ */
+void ctl_seq_no_camera(ctl_seq *s, double t_s);
 
 /* Every pose the sequencer will aim at, for the reachability check. */
 int ctl_seq_targets(const ctl_config *cfg, const hx_traj_config *traj, int k, hx_pose *out);

@@ -272,10 +272,21 @@ static void settle_at(hx_402 *d, hx_402_state s)
         d->target = HX_402_SWITCH_ON_DISABLED;
 }
 
+/* The transitions that take power away or stop the motor (shutdown,
+ * disable operation, disable voltage, quick stop). */
+static bool is_stop(hx_402_transition tr)
+{
+    return tr >= HX_402_TR_5 && tr <= HX_402_TR_12;
+}
+
 static void fail(hx_402 *d, hx_402_state s, hx_402_transition tr, hx_402_output *out)
 {
     out->events |= HX_402_EV_TIMEOUT;
     out->failed = tr;
+    /* A stop that the drive has not taken yet is still wanted: holding its
+     * present state instead would send enable operation to a drive asked to
+     * stop (header). */
+    d->stalled_stop = is_stop(tr);
     d->pending = HX_402_TR_NONE;
     d->waiting_mode = false;
     d->reset_phase = 0;
@@ -396,6 +407,8 @@ int hx_402_process(hx_402 *d, uint64_t now_ns, hx_402_output *out)
         d->user_position = d->actual_position;
         out->events |= HX_402_EV_ENABLED;
     }
+    if (d->stalled && d->stalled_stop && s == d->pending_from)
+        cw = d->pending_cw;
     out->controlword = cw;
     if (d->enabled) {
         out->target_torque = d->user_torque;

@@ -11,7 +11,7 @@
 #    1e30 are exit 2, naming the key and its range.
 # 2. [bus] nodes: an empty item, a leading zero (octal to another reader)
 #    are exit 2 with FILE:LINE:; [geometry] arm_mm = -5 names the key and
-#    its line.
+#    its line; so does [double_loop] limit_deg = 0.
 # 3. Logs: a run that ends before its loop (here at the bus) leaves existing
 #    --log / --vision-log files as they were and no temporary behind; a log
 #    in a missing directory, in one that takes no file (/proc), a directory,
@@ -76,6 +76,11 @@ run 3 "nodes = 0x0A,2,3,4,5,6 reaches the bus" -c "$f" -i $IF
 f=$TMP/geom.ini; printf '[geometry]\nrod_mm = 250\n\narm_mm = -5\n' >"$f"
 run 2 "[geometry] arm_mm = -5" -c "$f" -i $IF
 says "[geometry] arm_mm = -5" "$f:4: [geometry] arm_mm = -5 is not a usable robot"
+# a correction bound of 0 leaves the double loop's PID no range: refused with
+# its line before the bus, not by the PID after the drives are up
+f=$TMP/dloop.ini; printf '[double_loop]\nlimit_deg = 0\n' >"$f"
+run 2 "[double_loop] limit_deg = 0" -c "$f" -i $IF
+says "[double_loop] limit_deg = 0" "$f:2: limit_deg: 0 is outside 0.0001..30"
 
 # ---- 3. logs ------------------------------------------------------------------
 D=$TMP/logs; mkdir "$D"

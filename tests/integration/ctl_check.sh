@@ -26,8 +26,10 @@
 #    final stderr line (t=).
 # 4. An EMCY fault injected on node 3 (0x2310): reported with code and text,
 #    quick stop, exit 1.
-# 5. Heartbeats stop on node 5 (TPDOs go on): "heartbeat lost", exit 1.
-# 6. SIGINT during the motion: quick stop on every drive, exit 0.
+# 5. The same EMCY at the first SYNC, while the drives are being enabled: a
+#    failed bring-up, exit 3 (as --help says), not 1.
+# 6. Heartbeats stop on node 5 (TPDOs go on): "heartbeat lost", exit 1.
+# 7. SIGINT during the motion: quick stop on every drive, exit 0.
 # Last line "ctl: N passed, M failed"; status 1 on any failure.
 set -uo pipefail
 cd "$(dirname "$0")/../.."
@@ -38,26 +40,24 @@ CTL=$B/apps/hexa-ctl
 PY=${HX_VENV:-build/venv}/bin/python3
 TOL_DEG=0.1
 . tests/support/candump.sh
-passed=0 failed=0
+. tests/support/check.sh
 TMP=$(mktemp -d)
 SIM_PID=
 cleanup() { [ -n "$SIM_PID" ] && kill "$SIM_PID" 2>/dev/null; candump_stop; rm -rf "$TMP"; }
 trap cleanup EXIT
 
-ok() { passed=$((passed + 1)); echo "PASS $*"; }
-bad() { failed=$((failed + 1)); echo "FAIL $*"; }
 
 # ---- 1. configuration -------------------------------------------------------
 out=$("$CTL" --help 2>&1); rc=$?
-if [ $rc -eq 0 ] && grep -q '^usage: hexa-ctl' <<<"$out" && grep -q -- '--log' <<<"$out"; then ok "--help"; else bad "--help (status $rc)"; fi
+if [ $rc -eq 0 ] && grep -q '^usage: hexa-ctl' <<<"$out" && grep -q -- '--log' <<<"$out"; then pass "--help"; else fail "--help (status $rc)"; fi
 out=$("$CTL" -c apps/hexa-ctl.ini -i hxnosuch0 2>&1); rc=$?
-if [ $rc -eq 3 ] && grep -q hxnosuch0 <<<"$out"; then ok "apps/hexa-ctl.ini accepted (then: $out)"; else bad "apps/hexa-ctl.ini: status $rc: $out"; fi
+if [ $rc -eq 3 ] && grep -q hxnosuch0 <<<"$out"; then pass "apps/hexa-ctl.ini accepted (then: $out)"; else fail "apps/hexa-ctl.ini: status $rc: $out"; fi
 bad_line() {
     local name=$1 line=$2 f=$TMP/$1.ini
     printf '%b' "$3" >"$f"
     out=$("$CTL" -c "$f" -i hxnosuch0 2>&1); rc=$?
-    if [ $rc -eq 2 ] && grep -q "$f:$line: " <<<"$out"; then ok "$name: status 2, '$out'"
-    else bad "$name: status $rc (want 2), '$out' (want $f:$line:)"; fi
+    if [ $rc -eq 2 ] && grep -q "$f:$line: " <<<"$out"; then pass "$name: status 2, '$out'"
+    else fail "$name: status $rc (want 2), '$out' (want $f:$line:)"; fi
 }
 bad_line unknown-key 3 '[pid]\nkp = 2\nkq = 1\n'
 bad_line unknown-section 3 '; c\n[vision]\nk = 1\n'
@@ -68,7 +68,7 @@ bad_line bad-mode 2 '[trajectory]\nmode = spiral\n'
 bad_line not-key-value 2 '[pid]\nkp 2\n'
 bad_line unreachable-target 3 '[trajectory]\nmode = p2p\ntarget = 0,0,400,0,0,0\n'
 out=$("$CTL" --target 200,0,200,0,0,0 -i hxnosuch0 2>&1); rc=$?
-if [ $rc -eq 2 ] && grep -q 'unreachable: arm [1-6]' <<<"$out"; then ok "unreachable --target: '$out'"; else bad "unreachable --target: status $rc, '$out'"; fi
+if [ $rc -eq 2 ] && grep -q 'unreachable: arm [1-6]' <<<"$out"; then pass "unreachable --target: '$out'"; else fail "unreachable --target: status $rc, '$out'"; fi
 
 # ---- running against the simulator -----------------------------------------
 # Test settings: the shipped file plus the lockstep pacing (see above).  The
@@ -103,7 +103,7 @@ stop_sim() { [ -n "$SIM_PID" ] && { kill "$SIM_PID" 2>/dev/null; wait "$SIM_PID"
 
 # ---- 2. point to point -------------------------------------------------------
 if start_sim; then
-    candump_start "$TMP/p2p.log" "$IFACE" || bad "p2p: candump never showed its marker frame"
+    candump_start "$TMP/p2p.log" "$IFACE" || fail "p2p: candump never showed its marker frame"
     "$CTL" -c "$CFG" -i "$IFACE" --target $TARGET --duration 1.5 --settle 1.5 --log "$TMP/p2p.csv" 2>"$TMP/p2p.err"; rc=$?
     candump_stop
     stop_sim
@@ -112,9 +112,9 @@ if start_sim; then
           "$TMP/p2p.log" "$TMP/p2p.csv" 0.32 2>&1)
     printf '%s\n' "$res"
     passed=$((passed + $(grep -c '^PASS' <<<"$res"))); failed=$((failed + $(grep -c '^FAIL' <<<"$res")))
-    grep -q '^trace: ' <<<"$res" || bad "trace_vs_log printed no summary: $res"
+    grep -q '^trace: ' <<<"$res" || fail "trace_vs_log printed no summary: $res"
     grep -E 'FAULT|timing|exit' "$TMP/p2p.err"
-    if [ $rc -eq 0 ]; then ok "p2p run: exit 0"; else bad "p2p run: exit $rc: $(tail -n1 "$TMP/p2p.err")"; fi
+    if [ $rc -eq 0 ]; then pass "p2p run: exit 0"; else fail "p2p run: exit $rc: $(tail -n1 "$TMP/p2p.err")"; fi
     res=$(python3 - "$TMP/p2p.csv" "$TOL_DEG" 2>&1 <<'PY'
 import csv, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
@@ -146,7 +146,7 @@ PY
     # six joints and the seq column: a script that died counts as a failure
     tally "p2p accuracy" 7 "$res"
 else
-    bad "p2p: simulator not ready: $(cat "$TMP/sim.err")"; stop_sim
+    fail "p2p: simulator not ready: $(cat "$TMP/sim.err")"; stop_sim
 fi
 
 # run_fault NAME CTL-CONFIG SIM-OPTIONS... : hexa-ctl against a fresh
@@ -171,29 +171,41 @@ PY
 )
 if [ $rc -eq 1 ] && grep -q 'quick stop on every drive' "$TMP/kill.err" && [ "$lat" != none ] &&
    python3 -c "import sys; sys.exit(0 if float('$lat') <= 300 else 1)"; then
-    ok "simulator killed: quick stop, exit 1, $lat ms from the last TPDOs to the exit (<= 300 ms = 3 shipped heartbeat periods)"
+    pass "simulator killed: quick stop, exit 1, $lat ms from the last TPDOs to the exit (<= 300 ms = 3 shipped heartbeat periods)"
 else
-    bad "simulator killed: exit $rc, latency $lat ms: $(grep FAULT "$TMP/kill.err" | head -1)"
+    fail "simulator killed: exit $rc, latency $lat ms: $(grep FAULT "$TMP/kill.err" | head -1)"
 fi
 
 # ---- 4. EMCY -------------------------------------------------------------------
 run_fault emcy "$CFG" --fault 3:emcy@600:0x2310
 if [ $rc -eq 1 ] && grep -q 'node 3 (arm 3): EMCY 0x2310 continuous over-current' "$TMP/emcy.err" &&
    grep -q 'quick stop on every drive' "$TMP/emcy.err"; then
-    ok "EMCY 0x2310 on node 3 reported, quick stop, exit 1"
+    pass "EMCY 0x2310 on node 3 reported, quick stop, exit 1"
 else
-    bad "EMCY on node 3: exit $rc: $(grep -E 'FAULT|EMCY' "$TMP/emcy.err" | head -2)"
+    fail "EMCY on node 3: exit $rc: $(grep -E 'FAULT|EMCY' "$TMP/emcy.err" | head -2)"
 fi
 
-# ---- 5. heartbeat lost ---------------------------------------------------------
+# ---- 5. a fault while enabling ---------------------------------------------------
+# In lockstep simulated time starts with the first SYNC: at 1 ms the drives
+# are still in Switch on disabled or Ready to switch on (each transition
+# takes a SYNC, three of them to Operation enabled).
+run_fault emcy-enable "$CFG" --fault 3:emcy@1:0x2310
+if [ $rc -eq 3 ] && grep -q 'node 3 (arm 3): EMCY 0x2310' "$TMP/emcy-enable.err" &&
+   grep -q 'stopped on a fault before all six drives were enabled' "$TMP/emcy-enable.err"; then
+    pass "EMCY on node 3 while enabling: bring-up failed, exit 3"
+else
+    fail "EMCY on node 3 while enabling: exit $rc (want 3): $(grep -E 'FAULT|stopped' "$TMP/emcy-enable.err" | head -2)"
+fi
+
+# ---- 6. heartbeat lost ---------------------------------------------------------
 run_fault hb "$CFG" --fault 5:no-heartbeat@600
 if [ $rc -eq 1 ] && grep -q 'node 5 (arm 5): heartbeat lost' "$TMP/hb.err"; then
-    ok "no heartbeat from node 5: reported, exit 1"
+    pass "no heartbeat from node 5: reported, exit 1"
 else
-    bad "no heartbeat from node 5: exit $rc: $(grep FAULT "$TMP/hb.err" | head -1)"
+    fail "no heartbeat from node 5: exit $rc: $(grep FAULT "$TMP/hb.err" | head -1)"
 fi
 
-# ---- 6. SIGINT -----------------------------------------------------------------
+# ---- 7. SIGINT -----------------------------------------------------------------
 # The motion lasts 20 s of simulated time; the signal goes as soon as hexa-ctl
 # says the drives are enabled and the motion began (its stderr read line by
 # line), so it lands in the motion whatever the guest's speed.
@@ -217,13 +229,12 @@ if start_sim; then
     if [ $rc -eq 0 ] && grep -q 'Operation enabled; pid, p2p' "$TMP/int.err" &&
        grep -q 'SIGINT: quick stop on every drive' "$TMP/int.err" &&
        [ "$(grep -cE 'arm [1-6]\): (Quick stop active|Switch on disabled)' "$TMP/int.err")" -eq 6 ]; then
-        ok "SIGINT during the motion: six drives quick-stopped, exit 0"
+        pass "SIGINT during the motion: six drives quick-stopped, exit 0"
     else
-        bad "SIGINT: exit $rc: $(tail -n3 "$TMP/int.err")"
+        fail "SIGINT: exit $rc: $(tail -n3 "$TMP/int.err")"
     fi
 else
-    bad "SIGINT: simulator not ready"; stop_sim
+    fail "SIGINT: simulator not ready"; stop_sim
 fi
 
-echo "ctl: $passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+summary ctl

@@ -48,6 +48,9 @@ test_ctl_seq_SRCS := apps/hexa-ctl-src/sequencer.c apps/hexa-ctl-src/config.c
 # hexa-ctl's settings and log files (apps/hexa-ctl-src/config.h), without a bus.
 UNIT_TESTS += ctl_config
 test_ctl_config_SRCS := apps/hexa-ctl-src/config.c
+# hexa-ctl's stop of the drives (apps/hexa-ctl-src/stop.h), without a bus.
+UNIT_TESTS += ctl_stop
+test_ctl_stop_SRCS := apps/hexa-ctl-src/stop.c
 # Stereo calibration (apps/vision/calib.h), detection and the pipeline:
 # linked with libhexavis_vision.a and the simulated camera.
 UNIT_TESTS += vision_calib

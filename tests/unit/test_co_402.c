@@ -383,6 +383,66 @@ static void test_timeout_restarts_per_transition(void **state)
     assert_int_equal(r.out.failed, HX_402_TR_3);
 }
 
+/* A stop the drive does not take within the timeout is reported, and still
+ * asked for: holding Operation enabled would send enable operation (0x000F)
+ * and withdraw it.  Transitions 11 (quick stop) and 5 (disable operation),
+ * each from Operation enabled, and a stop from below (10); a new request
+ * ends it. */
+static void test_stop_timeout_keeps_the_stop(void **state)
+{
+    (void)state;
+    const struct {
+        hx_402_state to;
+        hx_402_transition tr;
+        uint16_t from_sw, cw;
+    } t[] = {
+        {HX_402_QUICK_STOP_ACTIVE, HX_402_TR_11, SW_OE, 0x02},
+        {HX_402_SWITCHED_ON, HX_402_TR_5, SW_OE, 0x07},
+        {HX_402_QUICK_STOP_ACTIVE, HX_402_TR_10, SW_SO, 0x02},
+    };
+    for (size_t k = 0; k < sizeof t / sizeof t[0]; k++) {
+        rig r;
+        rig_init(&r, HX_402_MODE_CST);
+        rest_at(&r, t[k].from_sw, hx_402_decode(t[k].from_sw));
+        assert_int_equal(hx_402_request(&r.d, t[k].to), HX_OK);
+        uint64_t t0 = r.t;
+        step(&r, t[k].from_sw, t[k].cw);
+        r.t = t0 + 500 * MS;
+        assert_int_equal(cyc(&r, t[k].from_sw), HX_ETIMEOUT);
+        assert_int_equal(r.out.failed, t[k].tr);
+        assert_int_equal(r.out.controlword, t[k].cw);
+        for (int n = 0; n < 100; n++) { /* 200 ms more: reported once, still stopping */
+            step(&r, t[k].from_sw, t[k].cw);
+            assert_int_equal(r.out.events, 0);
+            assert_int_equal(r.out.target_torque, 0);
+        }
+        if (t[k].to == HX_402_QUICK_STOP_ACTIVE && t[k].from_sw == SW_OE) {
+            step(&r, SW_QSA, 0x02); /* the drive takes it at last */
+            step(&r, SW_SOD, 0x00); /* and its option code ends it in 12 */
+        }
+    }
+    /* A transition up that times out holds where the drive is (3 here). */
+    rig r;
+    rig_init(&r, HX_402_MODE_CST);
+    rest_at(&r, SW_RTSO, HX_402_READY_TO_SWITCH_ON);
+    hx_402_request(&r.d, HX_402_SWITCHED_ON);
+    uint64_t t0 = r.t;
+    step(&r, SW_RTSO, 0x07);
+    r.t = t0 + 500 * MS;
+    assert_int_equal(cyc(&r, SW_RTSO), HX_ETIMEOUT);
+    assert_int_equal(r.out.controlword, 0x06);
+    /* After a stalled quick stop, a request is obeyed again. */
+    rig_init(&r, HX_402_MODE_CST);
+    rest_at(&r, SW_OE, HX_402_OPERATION_ENABLED);
+    hx_402_quick_stop(&r.d);
+    t0 = r.t;
+    step(&r, SW_OE, 0x02);
+    r.t = t0 + 500 * MS;
+    assert_int_equal(cyc(&r, SW_OE), HX_ETIMEOUT);
+    hx_402_request(&r.d, HX_402_OPERATION_ENABLED);
+    step(&r, SW_OE, 0x0F);
+}
+
 /* ---- mode and targets -------------------------------------------------------- */
 
 static void test_mode_gate(void **state)
@@ -682,6 +742,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_fault_reset_timeout_edge),
     cmocka_unit_test(test_transition_timeout_edge),
     cmocka_unit_test(test_timeout_restarts_per_transition),
+    cmocka_unit_test(test_stop_timeout_keeps_the_stop),
     cmocka_unit_test(test_mode_gate),
     cmocka_unit_test(test_mode_timeout_edge),
     cmocka_unit_test(test_set_mode_needs_new_confirmation),

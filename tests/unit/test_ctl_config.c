@@ -1,12 +1,15 @@
 /* hexa-ctl's settings (apps/hexa-ctl-src/config.h) without a bus: the
  * command line's keys take the file's ranges, node lists are six distinct
  * IDs with no empty item and no leading zero, an unusable [geometry] names
- * the key at fault and its line.  Expected values are the documented ranges
+ * the key at fault and its line, the PIDs' settings (their step the SYNC
+ * period) are ones hx_pid_init() takes.  Expected values are the documented ranges
  * (hexa-ctl --help, apps/hexa-ctl.ini) and the lines of the files written
  * here.  The log files are hexavis/drivers/host_out.h's (test_host_out.c). */
 #include "hx_test.h"
 
 #include "../../apps/hexa-ctl-src/config.h"
+
+#include "hexavis/status.h"
 
 #include <dirent.h>
 #include <limits.h>
@@ -216,6 +219,71 @@ static void cross_checks_name_a_line(void **state)
     hx_assert_contains(msg, want);
 }
 
+/* ---- the PIDs take what the settings allow ------------------------------------ */
+
+/* The PIDs' step is the SYNC period, whole microseconds: at 7000 Hz 143 us,
+ * not 1/7000 s (142.857 us), or Ki and Kd would be 0.1 % off the loop that
+ * runs. */
+static void pid_step_is_the_sync_period(void **state)
+{
+    (void)state;
+    static ctl_config c;
+    char msg[300];
+    ctl_config_default(&c);
+    assert_int_equal(ctl_config_period_us(&c), 2000u);
+    assert_int_equal(ctl_config_set(&c, "loop", "rate_hz", "7000", msg, sizeof msg), 0);
+    assert_int_equal(ctl_config_period_us(&c), 143u);
+    hx_pid_config p = ctl_config_joint_pid(&c, 0), d = ctl_config_dloop_pid(&c);
+    assert_true(p.dt_s == 143e-6f);
+    assert_true(d.dt_s == 143e-6f);
+    assert_int_equal(ctl_config_set(&c, "loop", "rate_hz", "10000", msg, sizeof msg), 0);
+    assert_int_equal(ctl_config_period_us(&c), 100u);
+    assert_int_equal(ctl_config_set(&c, "loop", "rate_hz", "3", msg, sizeof msg), 0);
+    assert_int_equal(ctl_config_period_us(&c), 333333u);
+    /* the TPDO deadline is checked against that period too */
+    assert_int_equal(ctl_config_set(&c, "loop", "rate_hz", "7000", msg, sizeof msg), 0);
+    assert_int_equal(ctl_config_set(&c, "bus", "pdo_deadline_us", "143", msg, sizeof msg), 0);
+    assert_int_not_equal(ctl_config_finish(&c, msg, sizeof msg), 0);
+    hx_assert_contains(msg, "pdo_deadline_us 143 is not shorter");
+    assert_int_equal(ctl_config_set(&c, "bus", "pdo_deadline_us", "142", msg, sizeof msg), 0);
+    assert_int_equal(ctl_config_finish(&c, msg, sizeof msg), 0);
+}
+
+/* Every value a PID key accepts is one hx_pid_init() takes, at either end of
+ * its range: a setting refused after the drives are up is refused here. */
+static void pid_settings_in_range_are_taken(void **state)
+{
+    (void)state;
+    static ctl_config c;
+    char msg[300];
+    hx_pid pid;
+    ctl_config_default(&c);
+    assert_int_not_equal(ctl_config_set(&c, "double_loop", "limit_deg", "0", msg, sizeof msg), 0);
+    hx_assert_contains(msg, "limit_deg: 0 is outside 0.0001..30");
+    static const struct { const char *section, *key, *value; } ends[] = {
+        {"double_loop", "limit_deg", "0.0001"}, {"double_loop", "limit_deg", "30"},
+        {"double_loop", "ki_per_s", "0"},       {"double_loop", "ki_per_s", "1000"},
+        {"pid", "torque_limit_nm", "0.000001"}, {"pid", "integral_limit_nm", "0"},
+        {"pid", "tau_s", "1"},                  {"pid", "kd_s", "100"},
+        {"loop", "rate_hz", "1"},               {"loop", "rate_hz", "10000"},
+    };
+    for (size_t k = 0; k < sizeof ends / sizeof ends[0]; k++) {
+        ctl_config_default(&c);
+        if (ctl_config_set(&c, ends[k].section, ends[k].key, ends[k].value, msg, sizeof msg) != 0)
+            fail_msg("[%s] %s = %s refused: %s", ends[k].section, ends[k].key, ends[k].value, msg);
+        hx_pid_config d = ctl_config_dloop_pid(&c);
+        if (hx_pid_init(&pid, &d) != HX_OK)
+            fail_msg("[%s] %s = %s: the double loop's PID refuses it", ends[k].section,
+                     ends[k].key, ends[k].value);
+        for (int a = 0; a < CTL_ARMS; a++) {
+            hx_pid_config p = ctl_config_joint_pid(&c, a);
+            if (hx_pid_init(&pid, &p) != HX_OK)
+                fail_msg("[%s] %s = %s: arm %d's PID refuses it", ends[k].section, ends[k].key,
+                         ends[k].value, a + 1);
+        }
+    }
+}
+
 /* each case in a scratch folder of its own */
 static const struct CMUnitTest tests[] = {
     cmocka_unit_test_setup_teardown(duration_and_settle_have_one_range, make_dir, remove_dir),
@@ -223,6 +291,8 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test_setup_teardown(node_list_accepts_decimal_and_hex, make_dir, remove_dir),
     cmocka_unit_test_setup_teardown(geometry_error_names_the_key_and_line, make_dir, remove_dir),
     cmocka_unit_test_setup_teardown(cross_checks_name_a_line, make_dir, remove_dir),
+    cmocka_unit_test_setup_teardown(pid_step_is_the_sync_period, make_dir, remove_dir),
+    cmocka_unit_test_setup_teardown(pid_settings_in_range_are_taken, make_dir, remove_dir),
 };
 
 HX_TEST_MAIN("ctl_config", tests)

@@ -3,7 +3,9 @@
  * that lands every reference off by a fixed bias.  Checked against what the
  * settings imply, worked out here: the times at which measurements are
  * asked for, the offset that cancels the bias, the point order of the
- * validation sweep, the helix end, and PID-only after a failed camera. */
+ * validation sweep, the helix end, PID-only after a failed camera, a
+ * reply after its timeout left alone, and no camera asked for once per
+ * target. */
 #include "hx_test.h"
 
 #include "../../apps/hexa-ctl-src/sequencer.h"
@@ -195,6 +197,104 @@ static void helix_hybrid_measures_while_moving(void **state)
     hx_assert_near(s.outer.offset.z_mm, 0.8, c.outer.tol_mm);
 }
 
+/* Advance cycle by cycle from t until the sequencer wants a measurement;
+ * returns the time it does. */
+static double until_wanted(ctl_seq *s, double t, ctl_seq_out *o)
+{
+    for (long k = 0; k < 200000; k++, t += DT) {
+        ctl_seq_advance(s, t, o);
+        if (o->want_measurement)
+            return t;
+    }
+    fail_msg("no measurement was ever wanted");
+    return t;
+}
+
+/* A measurement that timed out (given up as failed) and comes back later is
+ * late: it is not taken, whatever it says.  So is one the helix ended
+ * before. */
+static void late_reply_is_not_taken(void **state)
+{
+    (void)state;
+    ctl_config c = config(CTL_MODE_P2P);
+    ctl_seq s;
+    ctl_seq_out o;
+    ctl_seq_update up;
+    assert_int_equal(ctl_seq_init(&s, &c, &c.geom.home, true, 0.0), HX_OK);
+    double t = until_wanted(&s, 0.0, &o);
+    hx_pose asked = o.desired, m = plant(&o.reference);
+    ctl_seq_submitted(&s);
+    assert_true(ctl_seq_measured(&s, t + 1.0, false, &asked, &asked, &up)); /* the timeout */
+    assert_int_equal(s.state, CTL_SEQ_HOLD);
+    assert_false(ctl_seq_measured(&s, t + 2.0, true, &asked, &m, &up)); /* its reply */
+    assert_int_equal(s.state, CTL_SEQ_HOLD);
+    assert_int_equal(s.iteration, 1);
+    hx_assert_near(s.outer.offset.x_mm, 0.0, 0.0);
+    assert_false(up.step.converged);
+
+    c = config(CTL_MODE_HELIX);
+    c.helix_s = 1.0f;
+    assert_int_equal(ctl_seq_init(&s, &c, &c.geom.home, true, 0.0), HX_OK);
+    t = until_wanted(&s, 0.0, &o); /* the helix's start */
+    ctl_seq_submitted(&s);
+    assert_true(ctl_seq_measured(&s, t, false, &o.desired, &o.desired, &up));
+    assert_int_equal(s.state, CTL_SEQ_HELIX);
+    t = until_wanted(&s, t + DT, &o);
+    ctl_seq_submitted(&s);
+    for (; s.state == CTL_SEQ_HELIX; t += DT)
+        ctl_seq_advance(&s, t, &o);
+    m = plant(&o.reference);
+    assert_false(ctl_seq_measured(&s, t, true, &o.desired, &m, &up));
+    hx_assert_near(s.outer.offset.x_mm, 0.0, 0.0);
+}
+
+/* Without a camera each target is given up once; the helix is one target:
+ * it asks once, not every cycle of it. */
+static void no_camera_is_one_try_per_target(void **state)
+{
+    (void)state;
+    ctl_config c = config(CTL_MODE_HELIX);
+    c.helix_s = 2.0f;
+    ctl_seq s;
+    ctl_seq_out o;
+    assert_int_equal(ctl_seq_init(&s, &c, &c.geom.home, true, 0.0), HX_OK);
+    int asked = 0, on_helix = 0;
+    double t = 0.0;
+    for (long k = 0; k < 200000; k++, t += DT) {
+        ctl_seq_advance(&s, t, &o);
+        if (o.done)
+            break;
+        if (o.want_measurement) {
+            asked++;
+            on_helix += s.state == CTL_SEQ_HELIX;
+            ctl_seq_no_camera(&s, t);
+        }
+    }
+    assert_true(o.done);
+    assert_int_equal(asked, 2); /* the helix's start, then the helix */
+    assert_int_equal(on_helix, 1);
+    /* the move, its settle time before the (wanted) first measurement, the
+     * helix, its hold: nothing waited for a camera (each of the four may end
+     * a cycle after its time, which sums of DT reach a little late) */
+    hx_assert_near(t, c.duration_s + c.outer_settle_s + c.helix_s + c.settle_s, 4 * DT);
+
+    c = config(CTL_MODE_SWEEP);
+    c.sweep_count = 4;
+    assert_int_equal(ctl_seq_init(&s, &c, &c.geom.home, true, 0.0), HX_OK);
+    asked = 0;
+    o.done = false;
+    t = 0.0;
+    for (long k = 0; k < 200000 && !o.done; k++, t += DT) {
+        ctl_seq_advance(&s, t, &o);
+        if (o.want_measurement) {
+            asked++;
+            ctl_seq_no_camera(&s, t);
+        }
+    }
+    assert_true(o.done);
+    assert_int_equal(asked, 4);
+}
+
 static const struct CMUnitTest tests[] = {
     cmocka_unit_test(p2p_without_vision_is_move_then_settle),
     cmocka_unit_test(p2p_hybrid_cancels_the_bias),
@@ -202,6 +302,8 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(failed_camera_leaves_each_target_pid_only),
     cmocka_unit_test(helix_runs_its_time_and_ends_at_its_top),
     cmocka_unit_test(helix_hybrid_measures_while_moving),
+    cmocka_unit_test(late_reply_is_not_taken),
+    cmocka_unit_test(no_camera_is_one_try_per_target),
 };
 
 HX_TEST_MAIN("ctl_seq", tests)

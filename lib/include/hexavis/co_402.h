@@ -29,6 +29,14 @@
  *   ...), at rest or while it waits for the mode, raises
  *   HX_402_EV_UNEXPECTED and lowers the request to the state the drive is
  *   in; it does not climb back on its own.
+ * - A transition that times out is not retried; the object then holds the
+ *   state the drive is in, except after a stop (transitions 5 to 12: quick
+ *   stop, disable operation, shutdown, disable voltage): while the drive
+ *   stays where it was, the stop's controlword goes on being sent.  Holding
+ *   Operation enabled would mean sending enable operation (0x000F), which
+ *   withdraws a quick stop the drive may only be slow to act on (a bus-off
+ *   that keeps the RPDOs from it): a master must not re-enable a drive it
+ *   asked to stop without a new request.
  */
 #ifndef HEXAVIS_CO_402_H
 #define HEXAVIS_CO_402_H
@@ -140,6 +148,8 @@ typedef struct hx_402 {
     uint8_t reset_phase;      /* fault reset: 0 idle, 1 bit 7 low sent */
     bool reset_allowed;       /* a request came after the last fault */
     bool stalled;             /* a transition timed out: wait for a request */
+    bool stalled_stop;        /* it was a stop (5..12): pending_cw is still sent
+                                 while the drive stays in pending_from */
     bool last_fault;          /* statusword bit 3 in the previous call */
     bool enabled;             /* Operation enabled observed and passed through */
     int16_t user_torque;
@@ -205,8 +215,9 @@ int hx_402_set_targets(hx_402 *d, int16_t torque, int32_t position);
 /**
  * @brief One cycle: decode, step towards the request, fill out.
  * @retval HX_OK out filled
- * @retval HX_ETIMEOUT a transition timed out (out->failed names it; the
- *         request falls back to the current state until hx_402_request)
+ * @retval HX_ETIMEOUT a transition timed out (out->failed names it; until
+ *         the next hx_402_request the drive's state is held, or a stop
+ *         goes on being asked for: see the header)
  * @retval HX_EINVAL NULL pointer
  */
 int hx_402_process(hx_402 *d, uint64_t now_ns, hx_402_output *out);
