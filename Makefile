@@ -7,7 +7,7 @@
 #                   in $(HX_VENV), the stereo pairs in $(HX_STEREO_DATA)); the
 #                   unit tests in the release, sanitizer and clang builds;
 #                   then, on the release build only, the install test, the
-#                   vision and hexa-ctl command-line checks, the DBC's
+#                   vision, hexa-ctl and bus-tool command-line checks, the DBC's
 #                   freshness and the integration tests on vcan0
 #   make bench      build and run the benchmarks (release build)
 #   make cross      build lib/ for a Cortex-M4F and print code size and stack use
@@ -204,6 +204,7 @@ test: deps
 	tests/vision/pose_e2e_check.sh $(O)/release
 	tests/vision/tools_check.sh $(O)/release
 	tests/integration/ctl_args_check.sh $(O)/release
+	tests/integration/bus_tools_check.sh
 	tools/can/gen-dbc $(O)/hexavis-drives.dbc
 	cmp tools/can/hexavis-drives.dbc $(O)/hexavis-drives.dbc || \
 	    { echo "tools/can/hexavis-drives.dbc is stale: run tools/can/gen-dbc"; exit 1; }

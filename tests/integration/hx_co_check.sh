@@ -8,8 +8,10 @@
 # Expected values come from the EDS (read here with Python's configparser),
 # from the peer's documented behaviour, or are worked by hand; frames the
 # monitor decodes are injected with python-can and the DBC-style ones are
-# compared with cantools' decoding of tools/can/hexavis-drives.dbc.  Every
-# wait is on an event (a readiness line, a line of output, a process exit),
+# compared with cantools' decoding of tools/can/hexavis-drives.dbc.  The
+# monitor must stop on SIGINT or SIGTERM whatever it is doing: writing to a
+# pipe nobody reads, or reading a bus it cannot keep up with.  Every wait
+# is on an event (a readiness line, a line of output, a process exit),
 # bounded by a read timeout; nothing sleeps.  The last line is
 # "hx-co: N passed, M failed"; the status is 1 if anything failed.
 set -uo pipefail
@@ -77,14 +79,17 @@ expect() { # NAME WANT_RC [WANT_OUT]
 }
 
 # ---- the monitor in the background -------------------------------------
-# mon_start [-m] ARGS...: start `hx-co [-m] monitor ARGS` (stdout and stderr on one
-# pipe) and wait for its "monitoring IFACE" line.
+# mon_start [-m] [--stdout FILE] [--nice] ARGS...: start `hx-co [-m] monitor
+# ARGS` (stdout and stderr on one pipe, or stdout to FILE; --nice: at nice
+# 10) and wait for its "monitoring IFACE" line.
 mon_start() {
     MON_OUT=
-    local global=()
+    local global=() out=$TMP/mon.fifo nice=()
     if [ "${1:-}" = -m ]; then global=(-m); shift; fi
+    if [ "${1:-}" = --stdout ]; then out=$2; shift 2; fi
+    if [ "${1:-}" = --nice ]; then nice=(nice -n 10); shift; fi
     rm -f "$TMP/mon.fifo" && mkfifo "$TMP/mon.fifo"
-    "$HXCO" -i "$IF" "${global[@]}" monitor "$@" >"$TMP/mon.fifo" 2>&1 &
+    "${nice[@]}" "$HXCO" -i "$IF" "${global[@]}" monitor "$@" >"$out" 2>"$TMP/mon.fifo" &
     MON_PID=$!
     exec {MON_FD}<"$TMP/mon.fifo"
     local line
@@ -99,18 +104,23 @@ mon_until() {
     done
     return 1
 }
-# mon_stop: SIGINT, then the rest of its output up to EOF; checks it exits 0.
+# mon_stop [SIGNAL]: SIGINT (or SIGNAL), then the rest of its output up to
+# EOF; checks it exits 0.
 mon_stop() {
-    local line st
-    kill -INT "$MON_PID"
-    while IFS= read -r -t "$WAIT_S" -u "$MON_FD" line; do MON_OUT+=$line$'\n'; done
-    st=$?
+    local line st=0 sig=${1:-INT}
+    kill -s "$sig" "$MON_PID"
+    # (a while loop's status is its body's, not that of the read that ended it)
+    while :; do
+        IFS= read -r -t "$WAIT_S" -u "$MON_FD" line || { st=$?; break; }
+        MON_OUT+=$line$'\n'
+    done
     # Still no EOF after the wait: it did not stop, which fails the check below.
     [ "$st" -gt 128 ] && kill -KILL "$MON_PID" 2>/dev/null
     wait "$MON_PID"; MON_RC=$?
     exec {MON_FD}<&-
     MON_PID=
-    check "monitor stops on SIGINT with status 0 (got $MON_RC)" [ "$MON_RC" -eq 0 ]
+    check "monitor stops on SIG$sig with status 0 (got $MON_RC$([ "$st" -le 128 ] || echo ", killed: still running $WAIT_S s after SIG$sig"))" \
+        [ "$MON_RC" -eq 0 ]
 }
 
 # inject FRAME...: send frames "ID#HEXDATA" through a raw CAN socket of
@@ -226,6 +236,45 @@ run read 9 0x1000 0 u32
 expect "read node 9" 3
 check "node 9: message" has "$ERR" "node 9: no response to SDO within 500 ms"
 
+# A segmented upload without a size that goes on past the 65536 bytes hx-co
+# reads: a stand-in server at node 7 that sends 7 bytes a segment until
+# aborted (the peer always indicates the size).
+mkfifo "$TMP/big.fifo"
+"$PY" - "$IF" 7 >"$TMP/big.fifo" <<'EOF' &
+import socket, struct, sys
+F = struct.Struct("=IB3x8s")
+node = int(sys.argv[2])
+s = socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW)
+s.bind((sys.argv[1],))
+s.settimeout(20)   # bounds a failure only
+print("ready", flush=True)
+while True:
+    cob, _, d = F.unpack(s.recv(16))
+    if cob != 0x600 + node:
+        continue
+    if d[0] >> 5 == 2:    # initiate upload: segmented, no size indicated
+        s.send(F.pack(0x580 + node, 8, bytes([0x40]) + d[1:4] + bytes(4)))
+    elif d[0] >> 5 == 3:  # upload segment: 7 bytes, never the last
+        s.send(F.pack(0x580 + node, 8, bytes([d[0] & 0x10]) + bytes(7)))
+    elif d[0] >> 5 == 4:  # abort
+        print("abort 0x%08x" % struct.unpack("<I", d[4:8]), flush=True)
+        break
+EOF
+BIG_PID=$!
+exec {BIG_FD}<"$TMP/big.fifo"
+if IFS= read -r -t 60 -u "$BIG_FD" line && [ "$line" = ready ]; then
+    run read 7 0x2000 0 hex
+    expect "read past 64 KiB, no size indicated" 1
+    check "past 64 KiB, no size: message (not 'the object is 0 bytes'): $ERR" \
+        has "$ERR" "node 7: read 0x2000:00: the object is larger than the 65536 bytes this tool reads"
+    IFS= read -r -t "$WAIT_S" -u "$BIG_FD" line
+    check "past 64 KiB: hx-co aborts with 0x05040005 (got '$line')" [ "$line" = "abort 0x05040005" ]
+else
+    bad "the stand-in SDO server at node 7 did not get ready: ${line:-}"
+fi
+exec {BIG_FD}<&-
+wait "$BIG_PID"
+
 # Scan, watched by the monitor: all requests must be out before the first
 # timeout abort, which is what makes a full scan take one timeout.
 check "monitor ready (scan)" mon_start -m
@@ -316,6 +365,66 @@ if not ok:
     print(f"hx-co {line!r}, the DBC says {msg.group(1)} {want}", file=sys.stderr)
 sys.exit(0 if ok else 1)
 EOF
+
+# A reader that has stopped reading: stdout on a FIFO held open but never
+# read.  fill_pipe FIFO sends frames until the monitor's output is stuck
+# (the FIFO full: no room for a write, and no fuller after 500 more frames);
+# SIGINT must still end the monitor, with status 0.
+fill_pipe() {
+    "$PY" - "$IF" "$1" <<'EOF'
+import fcntl, os, select, socket, struct, sys, termios, time
+s = socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW)
+s.bind((sys.argv[1],))
+# Ends of the FIFO to look at it, never to read or write.
+rd = os.open(sys.argv[2], os.O_RDONLY | os.O_NONBLOCK)
+wr = os.open(sys.argv[2], os.O_WRONLY | os.O_NONBLOCK)
+frame = struct.pack("=IB3x8s", 0x123, 8, bytes(range(8)))
+def queued():
+    b = bytearray(4)
+    fcntl.ioctl(rd, termios.FIONREAD, b)
+    return struct.unpack("i", b)[0]
+def full():
+    return not select.select([], [wr], [], 0)[1]
+last, still, end = -1, 0, time.monotonic() + 20
+while time.monotonic() < end:
+    for _ in range(50):
+        try:
+            s.send(frame)
+        except OSError:  # ENOBUFS: that frame is lost, which does not matter here
+            pass
+    q = queued()
+    still = still + 1 if q == last else 0
+    last = q
+    if still >= 10 and full():
+        sys.exit(0)
+print(f"fill_pipe: {last} bytes in the FIFO after 20 s, {'' if full() else 'not '}full", file=sys.stderr)
+sys.exit(1)
+EOF
+}
+mkfifo "$TMP/stuck.fifo"
+exec {STUCK_FD}<>"$TMP/stuck.fifo"
+check "monitor ready (stdout not read)" mon_start --stdout "$TMP/stuck.fifo"
+check "the monitor's stdout is stuck (its FIFO full)" fill_pipe "$TMP/stuck.fifo"
+mon_stop
+check "monitor, stdout stuck: says it dropped output: $MON_OUT" \
+    has "$MON_OUT" "nobody was reading standard output when SIGINT came"
+exec {STUCK_FD}<&-
+
+# A bus so busy that the monitor never finds its receive queue empty: two
+# cangen sending as fast as they can (one per guest CPU) and the monitor at
+# a lower priority, so that it cannot keep up.  SIGTERM must end it all the
+# same.  A third cangen ends once it has sent 5000 frames, which shows the
+# flood to be on.
+check "monitor ready (busy bus)" mon_start --stdout "$TMP/busy.out" --nice
+FLOOD_PIDS=()
+for id in 124 125; do
+    cangen "$IF" -g 0 -i -I $id -L 8 -D i &
+    FLOOD_PIDS+=($!)
+done
+cangen "$IF" -g 0 -i -I 126 -L 8 -D i -n 5000
+mon_stop TERM
+kill "${FLOOD_PIDS[@]}" && wait "${FLOOD_PIDS[@]}"
+check "monitor, busy bus: it showed the flood" grep -q -m1 'other .*0x12[45] \[8\]' "$TMP/busy.out"
 
 echo "hx-co: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]

@@ -2,7 +2,10 @@
 # Integration test for the vcan tooling (tools/vcan-up, tools/vcan-vm,
 # tools/with-vcan) and for what the CANopen tests rely on: frames through a
 # vcan, exit statuses out of the VM, and error frames (bus-off,
-# error-passive) reaching only sockets that asked for them.
+# error-passive) reaching only sockets that asked for them.  Also how
+# with-vcan's --timeout and vcan-vm handle a Ctrl-C: the command gets it,
+# and a tool that dies of it dies of it too, so that the calling shell
+# stops instead of carrying on.
 #
 # The SocketCAN checks run through tools/with-vcan, so on a kernel without
 # CAN they run inside the QEMU guest.  Every check prints PASS or FAIL; the
@@ -191,6 +194,61 @@ check_eq() {   # NAME GOT WANT
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/test_vcan.XXXXXX")
 trap 'rm -rf "$tmp"' EXIT
 
+# sigint_group NAME READY CMD...: CMD in a process group of its own, its
+# stdout and stderr on a FIFO; once it has printed a line matching the
+# regex READY, SIGINT to the group, as a Ctrl-C at a terminal sends it.
+# Sets lines (everything it printed) and rc.
+sigint_group() {
+    local name=$1 ready=$2 line fd pid st=0
+    shift 2
+    rm -f "$tmp/group.fifo"; mkfifo "$tmp/group.fifo"
+    set -m
+    "$@" >"$tmp/group.fifo" 2>&1 &
+    pid=$!
+    set +m
+    exec {fd}<"$tmp/group.fifo"
+    lines=
+    while IFS= read -r -t 60 -u "$fd" line; do
+        lines+=$line$'\n'
+        [[ $line =~ $ready ]] && break
+    done
+    kill -INT -- -"$pid"
+    # The rest, up to EOF: a read that times out means it did not stop.
+    while :; do IFS= read -r -t 60 -u "$fd" line || { st=$?; break; }; lines+=$line$'\n'; done
+    if [ "$st" -gt 128 ]; then
+        kill -KILL -- -"$pid"
+        fail "$name: still running 60 s after SIGINT"
+    fi
+    exec {fd}<&-
+    wait "$pid"; rc=$?
+}
+
+if [ "${1:-}" = --with-vcan ]; then
+    # Runs where the vcan is (the guest): tools/with-vcan's --timeout on the
+    # host path, which runs COMMAND under timeout(1).
+    "$tools/with-vcan" -q --timeout 1 -- sleep 30 2>"$tmp/err"; rc=$?
+    check_eq "with-vcan --timeout 1 on 'sleep 30' exits 124" "$rc" 124
+    grep -q 'timed out' "$tmp/err" && pass "with-vcan --timeout says it timed out" ||
+        fail "with-vcan --timeout says it timed out: stderr was '$(cat "$tmp/err")'"
+    "$tools/with-vcan" -q --timeout 60 -- sh -c 'exit 124' 2>"$tmp/err"; rc=$?
+    check_eq "with-vcan --timeout 60 on 'exit 124' exits 124" "$rc" 124
+    check_eq "with-vcan: the command's own 124 is not called a timeout" "$(cat "$tmp/err")" ""
+    # A Ctrl-C reaches the command (timeout(1) runs it in a group of its own)...
+    sigint_group "with-vcan --timeout, SIGINT" '^ready$' "$tools/with-vcan" -q --timeout 30 -- \
+        sh -c 'trap "echo got INT; exit 7" INT; echo ready; while :; do sleep 0.1; done'
+    check_eq "with-vcan --timeout: SIGINT reaches the command (it says 'got INT')" "$(grep -cx 'got INT' <<<"$lines")" 1
+    check_eq "with-vcan --timeout: then exits with the command's status" "$rc" 7
+    # ...and when it dies of it, with-vcan does too, so that a calling shell stops.
+    sigint_group "with-vcan --timeout, SIGINT, the command dies" '^ready$' bash -c \
+        '"$@"; echo "the caller carried on: status $?"' _ "$tools/with-vcan" -q --timeout 30 -- \
+        sh -c 'echo ready; exec sleep 60'
+    check_eq "with-vcan --timeout: dies of SIGINT with the command, its caller stops (status 130)" \
+        "$rc $(grep -c 'carried on' <<<"$lines")" "130 0"
+    echo "with-vcan: $passed passed, $failed failed"
+    [ "$failed" -eq 0 ]
+    exit
+fi
+
 # ---- SocketCAN checks, wherever with-vcan finds a vcan ---------------------
 echo "== SocketCAN checks (tools/with-vcan)"
 "$tools/with-vcan" --timeout 300 -- "$self" --inner >"$tmp/inner" 2>"$tmp/inner.err"
@@ -202,6 +260,19 @@ if [ "$rc" -ne 0 ] && [ "$f" -eq 0 ]; then
     fail "with-vcan ran the SocketCAN checks: exit status $rc"
 elif [ "$p" -eq 0 ]; then
     fail "with-vcan ran the SocketCAN checks: none reported"
+fi
+
+# ---- with-vcan --timeout where a vcan is ----------------------------------
+echo "== tools/with-vcan --timeout (in the guest, where vcan0 is the host's)"
+"$tools/vcan-vm" --timeout 300 -- "$self" --with-vcan >"$tmp/wv" 2>&1
+rc=$?
+cat "$tmp/wv"
+p=$(grep -c '^PASS: ' "$tmp/wv"); f=$(grep -c '^FAIL: ' "$tmp/wv")
+passed=$((passed + p)); failed=$((failed + f))
+if [ "$rc" -ne 0 ] && [ "$f" -eq 0 ]; then
+    fail "the with-vcan checks in the guest: exit status $rc"
+elif [ "$p" -eq 0 ]; then
+    fail "the with-vcan checks in the guest: none reported"
 fi
 
 # ---- vcan-vm: exit statuses, streams, writable shares, timeouts -----------
@@ -230,6 +301,13 @@ rc=$?
 check_eq "a VM that cannot boot in time (--boot-timeout 1) exits 125" "$rc" 125
 grep -q 'VM failure' "$tmp/err" && pass "a VM failure says so" ||
     fail "a VM failure says so: stderr was '$(cat "$tmp/err")'"
+
+# SIGINT while the guest boots (vcan-vm -v says when it starts to).
+sigint_group "vcan-vm, SIGINT" '^vcan-vm: booting ' bash -c \
+    '"$@"; echo "the caller carried on"' _ "$tools/vcan-vm" -v -- sleep 300
+check_eq "vcan-vm dies of SIGINT, its caller stops (status 130, no 'carried on')" \
+    "$rc $(grep -c 'carried on' <<<"$lines")" "130 0"
+check_eq "vcan-vm on SIGINT says so" "$(grep -c 'vcan-vm: interrupted' <<<"$lines")" 1
 
 # ---- report: launch-to-command time -----------------------------------------
 # vcan-vm -v says when the guest started the command; the wall time also

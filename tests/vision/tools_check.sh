@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # tools_check: how the host tools around the vision path fail, end to end
 # and without a CAN bus: hx-workspace, tools/can/gen-dbc and
-# tools/demo-calib.  Each refuses a malformed command line with a usage
+# tools/demo-calib (also from a checkout whose path has a space in it).  Each refuses a malformed command line with a usage
 # error (exit 2) naming the option, writes its outputs under temporary names
 # and renames them only when complete, so that a write that fails (a full
 # disk, here a file size limit with SIGXFSZ ignored, so that writes fail
@@ -95,11 +95,13 @@ check "gen-dbc without OUT: exit 0 ($rc), hexavis-drives.dbc beside the script (
 
 # ---- tools/demo-calib ---------------------------------------------------------
 DCF=(calib.yaml robot.yaml vision.ini calib.txt)
-# A stale temporary name of the old script, a dangling symlink, in the way.
-mkdir -p "$TMP/dc1"
+# A stale temporary name of the old script, a dangling symlink, in the way;
+# and the script run from a checkout whose path has a space in it.
+mkdir -p "$TMP/dc1" "$TMP/check out/tools"
 ln -s "$TMP/no-such-folder/x" "$TMP/dc1/.robot.yaml.tmp"
-tools/demo-calib --out "$TMP/dc1" --build "$B" >"$TMP/dc1.log" 2>&1; rc=$?
-check "demo-calib beside a dangling symlink: exit 0 ($rc), all four files written, no temporaries: $(tail -2 "$TMP/dc1.log" | tr '\n' ' ')" \
+cp -r tools/demo-calib tools/demo-lib "$TMP/check out/tools/"
+"$TMP/check out/tools/demo-calib" --out "$TMP/dc1" --build "$B" >"$TMP/dc1.log" 2>&1; rc=$?
+check "demo-calib from '$TMP/check out', beside a dangling symlink: exit 0 ($rc), all four files written, no temporaries: $(tail -2 "$TMP/dc1.log" | tr '\n' ' ')" \
     bash -c '[ $1 -eq 0 ] && for f in calib.yaml robot.yaml vision.ini calib.txt; do [ -s "$2/$f" ] || exit 1; done &&
              [ "$(ls -A "$2" | grep "^\." | tr "\n" " ")" = ".robot.yaml.tmp " ] &&
              grep -q "^robot_from_cam_t_mm = " "$2/vision.ini" && grep -q "^t_mm:" "$2/robot.yaml"' _ $rc "$TMP/dc1"

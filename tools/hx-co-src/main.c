@@ -15,12 +15,14 @@
 
 #include <errno.h>
 #include <inttypes.h>
+#include <limits.h>
 #include <poll.h>
 #include <signal.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 enum exit_code {
     EX_OK = 0,
@@ -108,8 +110,9 @@ static const char help_top[] =
     "NODE is 1..127; numbers are decimal or hex with 0x.  TYPE is one of u8 u16\n"
     "u32 i8 i16 i32 string hex.\n"
     "\n"
-    "Exit status: 0 ok, 1 unexpected answer (e.g. wrong size for TYPE), 2 usage\n"
-    "error, 3 timeout (no answer), 4 SDO transfer aborted, 5 bus or interface error.\n";
+    "Exit status: 0 ok, 1 unexpected answer (e.g. wrong size for TYPE) or standard\n"
+    "output failed, 2 usage error, 3 timeout (no answer), 4 SDO transfer aborted,\n"
+    "5 bus or interface error.\n";
 
 static const char help_nmt[] =
     "Usage: hx-co [OPTIONS] nmt NODE|all CMD\n"
@@ -164,8 +167,9 @@ static const char help_monitor[] =
     "  -n, --count COUNT   stop after COUNT frames\n"
     "  --duration-ms MS    stop after MS milliseconds\n"
     "With -m a line is: TIME_NS COB-ID DLC DATA KIND NODE, a tab, the description.\n"
-    "Stops on Ctrl-C (SIGINT) or SIGTERM too; \"monitoring IFACE\" on stderr says\n"
-    "it is listening.\n";
+    "Stops on Ctrl-C (SIGINT) or SIGTERM too, with status 0, also when nobody reads\n"
+    "its output (what is not yet written is then dropped); \"monitoring IFACE\" on\n"
+    "stderr says it is listening.\n";
 
 static const struct {
     const char *name;
@@ -338,8 +342,14 @@ static int sdo_failure(const opts *o, const hx_sdo_client *c, const char *verb, 
                 hx_sdo_abort_str(r.abort_code));
         return EX_ABORT;
     case HX_ENOSPC:
-        msg("node %u: %s 0x%04x:%02x: the object is %lu bytes, more than the %u this tool reads",
-            node, verb, r.index, r.subindex, (unsigned long)r.indicated_size, UPLOAD_MAX);
+        /* Without a size indicated, the upload only ran past the buffer. */
+        if (r.size_indicated)
+            msg("node %u: %s 0x%04x:%02x: the object is %lu bytes, more than the %u this tool "
+                "reads",
+                node, verb, r.index, r.subindex, (unsigned long)r.indicated_size, UPLOAD_MAX);
+        else
+            msg("node %u: %s 0x%04x:%02x: the object is larger than the %u bytes this tool reads",
+                node, verb, r.index, r.subindex, UPLOAD_MAX);
         return EX_FAIL;
     default:
         msg("node %u: %s 0x%04x:%02x failed: %s", node, verb, r.index, r.subindex,
@@ -654,9 +664,89 @@ static int cmd_scan(const opts *o, int argc, char **argv)
 
 /* ---- monitor ----------------------------------------------------------- */
 
+/* SIGINT and SIGTERM set stop_signal.  They are blocked only around a look
+ * at the flag and the ppoll() that follows, which lets them through
+ * atomically, so one that comes just before a wait still ends it.  Anywhere
+ * else they interrupt what runs: the handler has no SA_RESTART, so a write
+ * blocked on a reader that stopped reading returns, and the loop looks at
+ * the flag between frames, so a bus that never goes quiet cannot hold it. */
 static volatile sig_atomic_t stop_signal;
+static sigset_t stop_signals;
 
 static void on_signal(int sig) { stop_signal = sig; }
+
+/* ppoll() with the stop signals let through; once one has come, only a look
+ * (no wait). */
+static int wait_fds(struct pollfd *p, nfds_t n, const struct timespec *timeout)
+{
+    static const struct timespec now = {0, 0};
+    sigset_t orig;
+    sigprocmask(SIG_BLOCK, &stop_signals, &orig);
+    int r = ppoll(p, n, stop_signal ? &now : timeout, &orig);
+    int e = errno;
+    sigprocmask(SIG_SETMASK, &orig, NULL);
+    errno = e;
+    return r;
+}
+
+/* The monitor's stdout is buffered here, not by stdio, so that nothing it
+ * writes can keep a stop signal from ending it: each write first waits in
+ * wait_fds() for the reader and then writes at most PIPE_BUF bytes, which a
+ * pipe with room takes without blocking.  After the signal, what the reader
+ * does not take at once is dropped: nobody may be reading (a full pipe). */
+static char out_buf[8192];
+static size_t out_len;
+static int out_errno;     /* a write failed: nothing more is shown */
+static bool out_dropped;  /* output dropped after a stop signal */
+
+static void out_flush(void)
+{
+    size_t off = 0;
+    while (off < out_len && out_errno == 0 && !out_dropped) {
+        struct pollfd p = {STDOUT_FILENO, POLLOUT, 0};
+        int r = wait_fds(&p, 1, NULL);
+        if (r < 0 && errno == EINTR)
+            continue; /* then a look */
+        if (r < 0) {
+            out_errno = errno;
+        } else if (r == 0) {
+            out_dropped = true; /* only a look after a stop signal times out */
+        } else {
+            size_t n = out_len - off < PIPE_BUF ? out_len - off : PIPE_BUF;
+            ssize_t w = write(STDOUT_FILENO, out_buf + off, n);
+            if (w > 0)
+                off += (size_t)w;
+            else if (w < 0 && errno != EINTR && errno != EAGAIN)
+                out_errno = errno;
+        }
+    }
+    out_len = 0;
+}
+
+static void out_printf(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+static void out_printf(const char *fmt, ...)
+{
+    /* A second try after emptying the buffer (a line is far shorter). */
+    for (int i = 0; i < 2; i++) {
+        va_list ap;
+        va_start(ap, fmt);
+        int n = vsnprintf(out_buf + out_len, sizeof out_buf - out_len, fmt, ap);
+        va_end(ap);
+        if (n >= 0 && (size_t)n < sizeof out_buf - out_len) {
+            out_len += (size_t)n;
+            return;
+        }
+        out_flush();
+    }
+}
+
+/* After a stop signal, a message only if stderr takes it at once (it may be
+ * the pipe nobody reads). */
+static bool stderr_ready(void)
+{
+    struct pollfd p = {STDERR_FILENO, POLLOUT, 0};
+    return !stop_signal || (poll(&p, 1, 0) == 1 && (p.revents & POLLOUT));
+}
 
 static void print_frame(const opts *o, hxco_style style, const hx_can_frame *f, uint64_t t0)
 {
@@ -665,21 +755,21 @@ static void print_frame(const opts *o, hxco_style style, const hx_can_frame *f, 
     const char *kind = hxco_frame_kind(f, &node);
     hxco_frame_describe(f, style, text, sizeof text);
     if (o->machine) {
-        printf("%" PRIu64 " 0x%03lx %u ", f->timestamp_ns, (unsigned long)f->id, f->dlc);
+        out_printf("%" PRIu64 " 0x%03lx %u ", f->timestamp_ns, (unsigned long)f->id, f->dlc);
         if (f->dlc == 0 || (f->flags & HX_CAN_FLAG_RTR))
-            printf("-");
+            out_printf("-");
         for (unsigned i = 0; i < f->dlc && !(f->flags & HX_CAN_FLAG_RTR); i++)
-            printf("%02x", f->data[i]);
-        printf(" %s %u\t%s\n", kind, node, text);
+            out_printf("%02x", f->data[i]);
+        out_printf(" %s %u\t%s\n", kind, node, text);
     } else {
         uint64_t dt = f->timestamp_ns > t0 ? f->timestamp_ns - t0 : 0;
-        printf("%6" PRIu64 ".%06" PRIu64 "  ", dt / 1000000000u, dt / 1000u % 1000000u);
+        out_printf("%6" PRIu64 ".%06" PRIu64 "  ", dt / 1000000000u, dt / 1000u % 1000000u);
         if (style == HXCO_STYLE_DBC)
-            printf("%s\n", text);
+            out_printf("%s\n", text);
         else if (node != 0)
-            printf("%-8s %-3u %s\n", kind, node, text);
+            out_printf("%-8s %-3u %s\n", kind, node, text);
         else
-            printf("%-8s     %s\n", kind, text);
+            out_printf("%-8s     %s\n", kind, text);
     }
 }
 
@@ -709,15 +799,11 @@ static int cmd_monitor(const opts *o, int argc, char **argv)
         }
     }
 
-    /* Signals stay blocked except inside ppoll(), so one arriving between
-     * two reads still ends the wait at once instead of being missed. */
-    sigset_t block, orig;
-    sigemptyset(&block);
-    sigaddset(&block, SIGINT);
-    sigaddset(&block, SIGTERM);
-    sigprocmask(SIG_BLOCK, &block, &orig);
+    sigemptyset(&stop_signals);
+    sigaddset(&stop_signals, SIGINT);
+    sigaddset(&stop_signals, SIGTERM);
     struct sigaction sa;
-    memset(&sa, 0, sizeof sa);
+    memset(&sa, 0, sizeof sa); /* no SA_RESTART: see stop_signal */
     sa.sa_handler = on_signal;
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, NULL);
@@ -731,11 +817,10 @@ static int cmd_monitor(const opts *o, int argc, char **argv)
     uint32_t seen = 0;
     if (!o->quiet)
         msg("monitoring %s (Ctrl-C to stop)", o->iface);
-    fflush(stdout);
 
     int bus_err = 0;
     uint64_t stop_ns = UINT64_MAX;
-    while (bus_err == 0 && (!have_count || seen < count)) {
+    while (bus_err == 0 && out_errno == 0 && !out_dropped && (!have_count || seen < count)) {
         hx_can_frame f;
         /* After a signal, what had arrived by then is still shown. */
         if (stop_signal && stop_ns == UINT64_MAX)
@@ -752,7 +837,7 @@ static int cmd_monitor(const opts *o, int argc, char **argv)
             bus_err = e;
             break;
         }
-        fflush(stdout);
+        out_flush();
         uint64_t now = now_ns();
         if (now >= end || stop_ns != UINT64_MAX)
             break;
@@ -764,20 +849,33 @@ static int cmd_monitor(const opts *o, int argc, char **argv)
             ts.tv_nsec = (long)(left % 1000000000u);
             tsp = &ts;
         }
-        if (ppoll(&p, 1, tsp, &orig) < 0 && errno != EINTR) {
+        if (wait_fds(&p, 1, tsp) < 0 && errno != EINTR) {
             bus_err = -errno;
             break;
         }
     }
-    fflush(stdout);
+    out_flush();
+    bool say = stderr_ready();
     hx_can_stats st;
-    if (hx_can_get_stats(&sc.dev, &st) == 0 && st.rx_overflows > 0)
+    if (say && hx_can_get_stats(&sc.dev, &st) == 0 && st.rx_overflows > 0)
         msg("%s: %llu frames lost (receive queue overflow)", o->iface,
             (unsigned long long)st.rx_overflows);
     hx_can_close(&sc.dev);
-    if (bus_err != 0)
-        return bus_error(o, bus_err, "receiving");
-    if (!o->quiet)
+    if (bus_err != 0) {
+        if (say)
+            bus_error(o, bus_err, "receiving");
+        return EX_BUS;
+    }
+    if (out_errno != 0) {
+        if (say)
+            msg("standard output: %s", strerror(out_errno));
+        return EX_FAIL;
+    }
+    if (say && out_dropped)
+        msg("%lu frame%s; nobody was reading standard output when %s came: what was not yet "
+            "written was dropped",
+            (unsigned long)seen, seen == 1 ? "" : "s", stop_signal == SIGINT ? "SIGINT" : "SIGTERM");
+    else if (say && !o->quiet)
         msg("%lu frame%s", (unsigned long)seen, seen == 1 ? "" : "s");
     return EX_OK;
 }

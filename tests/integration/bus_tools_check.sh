@@ -1,0 +1,109 @@
+#!/usr/bin/env bash
+# bus_tools_check: how the scripts around the bus fail, on the host and
+# without a CAN bus or a VM: each case ends before either is needed.
+#
+#   tests/integration/bus_tools_check.sh
+#
+# 1. tools/demo: an empty --controls or --trajectories, a --build that is
+#    not there are exit 2, naming the option, with no results folder (nor
+#    FOLDER.part) made.
+# 2. tools/demo --inside (what runs on the bus), with candump, cansend and
+#    canbusload stood in for on PATH and no runs: a canbusload that fails
+#    to start, or stops before the runs have ended, is exit 1 naming it;
+#    one that runs leaves its lines in canbusload.log and exit 0.
+# 3. tools/vcan-vm: bad option values are exit 2 (usage), not 125 (the VM
+#    could not be set up), naming the option.
+# 4. tools/vcan-up: its usage line shows every option.
+# Last line "bus-tools: N passed, M failed"; status 1 on any failure.
+set -uo pipefail
+cd "$(dirname "$0")/../.."
+ROOT=$PWD
+. tests/support/check.sh
+TMP=$(mktemp -d)
+trap 'rm -rf "$TMP"' EXIT
+
+# run EXPECTED-STATUS NAME CMD...: CMD's stdout and stderr in $out
+run() {
+    local want=$1 name=$2
+    shift 2
+    out=$("$@" 2>&1); rc=$?
+    check "$name: exit $want (got $rc: $(tail -c 300 <<<"$out"))" test "$rc" -eq "$want"
+}
+has() { grep -qF -- "$2" <<<"$out" || { echo "     missing: '$2'"; return 1; }; }
+says() { check "$1: says '$2'" has "$1" "$2"; }
+
+# ---- 1. tools/demo's arguments -------------------------------------------------
+# Every case has a --build that is not there, so that nothing gets past
+# the arguments even if their check were missing.
+NOB=$TMP/no-build
+run 2 "demo --controls ''" tools/demo --controls '' --out "$TMP/d1" --build "$NOB"
+says "demo --controls ''" "--controls is empty"
+run 2 "demo --trajectories ''" tools/demo --trajectories '' --out "$TMP/d1" --build "$NOB"
+says "demo --trajectories ''" "--trajectories is empty"
+run 2 "demo --build (missing)" tools/demo --out "$TMP/d1" --build "$NOB"
+says "demo --build (missing)" "--build $NOB: no such folder"
+check "demo: no results folder and no $TMP/d1.part" test ! -e "$TMP/d1" -a ! -e "$TMP/d1.part"
+
+# ---- 2. tools/demo --inside with stand-ins ------------------------------------
+# The "bus" is a file: cansend appends to it, candump follows it; canbusload
+# does what HX_BUSLOAD says.
+SHIM=$TMP/bin
+mkdir -p "$SHIM"
+cat >"$SHIM/cansend" <<'EOF'
+#!/bin/sh
+echo "(0.000000) $1 $2" >>"$HX_BUS"
+EOF
+# (candump ends with status 0 on SIGTERM)
+cat >"$SHIM/candump" <<'EOF'
+#!/bin/sh
+tail -n +1 -F "$HX_BUS" &
+trap 'kill $!; exit 0' TERM
+wait
+EOF
+cat >"$SHIM/canbusload" <<'EOF'
+#!/bin/sh
+line="canbusload 2024-01-01 00:00:00 (worst case bitstuffing)"
+case $HX_BUSLOAD in
+    fail) echo "SIOCGIFINDEX: No such device" >&2; exit 1;;
+    quit) echo "$line"; exit 3;;
+esac
+trap 'exit 0' TERM
+while :; do echo "$line"; echo " vcan0@1000000     0       0      0   0%"; sleep 0.2; done
+EOF
+chmod +x "$SHIM"/*
+# inside MODE: tools/demo --inside on a fresh work folder $TMP/MODE
+inside() {
+    local w=$TMP/$1
+    mkdir -p "$w/build"
+    : >"$w/runs.txt"
+    : >"$w/bus"
+    run "$2" "demo --inside, canbusload $1" env PATH="$SHIM:$PATH" TMPDIR="$TMP" HX_BUS="$w/bus" \
+        HX_BUSLOAD="$1" WITH_VCAN=stand-in VCAN_IFACE=vcan0 tools/demo --inside "$w" "$w/build" 1
+}
+inside fail 1
+says "demo --inside, canbusload fail" "canbusload did not start on vcan0@1000000: SIOCGIFINDEX: No such device"
+inside quit 1
+says "demo --inside, canbusload quit" "canbusload stopped before the runs ended (status 3)"
+inside run 0
+check "demo --inside: canbusload.log has canbusload's lines, inside.txt is written" \
+    bash -c 'grep -q "^canbusload 2024" "$1/canbusload.log" && grep -q "^ vcan0@1000000 " "$1/canbusload.log" &&
+             grep -qx "bus=vcan0 (stand-in)" "$1/inside.txt"' _ "$TMP/run"
+
+# ---- 3. tools/vcan-vm's option values ------------------------------------------
+for a in "--timeout x" "--boot-timeout -1" "--smp 2x" "--accel foo" "--rw $TMP/none" "--env 1A" \
+         "--iface a/b" "--iface abcdefghijklmnop"; do
+    read -r -a args <<<"$a"
+    run 2 "vcan-vm $a" tools/vcan-vm "${args[@]}" -- true
+    says "vcan-vm $a" "${args[0]}"
+    says "vcan-vm $a" "${args[1]}"
+done
+
+# ---- 4. tools/vcan-up's usage line ----------------------------------------------
+help=$(tools/vcan-up --help)
+usage_line=$(head -n1 <<<"$help")
+for o in $(sed -n '/^Options:/,/^$/s/^  \(-[a-z]\), --.*/\1/p; /^Options:/,/^$/s/^  \(--[a-z-]*\) .*/\1/p' <<<"$help"); do
+    [ "$o" = -h ] && continue
+    check "vcan-up: the usage line shows $o" grep -qF -- "[$o" <<<"$usage_line"
+done
+
+summary bus-tools
