@@ -197,13 +197,16 @@ trap 'rm -rf "$tmp"' EXIT
 # sigint_group NAME READY CMD...: CMD in a process group of its own, its
 # stdout and stderr on a FIFO; once it has printed a line matching the
 # regex READY, SIGINT to the group, as a Ctrl-C at a terminal sends it.
-# Sets lines (everything it printed) and rc.
+# CMD starts with SIGINT at its default: a shell that ran this script in the
+# background without job control (CI's, a nohup) hands it on ignored, and a
+# signal ignored on entry to bash cannot be trapped.  Sets lines
+# (everything it printed) and rc.
 sigint_group() {
     local name=$1 ready=$2 line fd pid st=0
     shift 2
     rm -f "$tmp/group.fifo"; mkfifo "$tmp/group.fifo"
     set -m
-    "$@" >"$tmp/group.fifo" 2>&1 &
+    env --default-signal=INT "$@" >"$tmp/group.fifo" 2>&1 &
     pid=$!
     set +m
     exec {fd}<"$tmp/group.fifo"
