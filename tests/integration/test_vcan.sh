@@ -252,31 +252,33 @@ if [ "${1:-}" = --with-vcan ]; then
     exit
 fi
 
+# nested NAME OUTPUT STATUS: the PASS and FAIL lines of a run of this script
+# elsewhere (OUTPUT, which exited with STATUS) counted here; a run that
+# failed without a FAIL line, or reported nothing, is a failure of its own.
+nested() {
+    local p f
+    p=$(grep -c '^PASS: ' "$2"); f=$(grep -c '^FAIL: ' "$2")
+    passed=$((passed + p)); failed=$((failed + f))
+    if [ "$3" -ne 0 ] && [ "$f" -eq 0 ]; then
+        fail "$1: exit status $3"
+    elif [ "$p" -eq 0 ]; then
+        fail "$1: none reported"
+    fi
+}
+
 # ---- SocketCAN checks, wherever with-vcan finds a vcan ---------------------
 echo "== SocketCAN checks (tools/with-vcan)"
 "$tools/with-vcan" --timeout 300 -- "$self" --inner >"$tmp/inner" 2>"$tmp/inner.err"
 rc=$?
 cat "$tmp/inner.err" "$tmp/inner"
-p=$(grep -c '^PASS: ' "$tmp/inner"); f=$(grep -c '^FAIL: ' "$tmp/inner")
-passed=$((passed + p)); failed=$((failed + f))
-if [ "$rc" -ne 0 ] && [ "$f" -eq 0 ]; then
-    fail "with-vcan ran the SocketCAN checks: exit status $rc"
-elif [ "$p" -eq 0 ]; then
-    fail "with-vcan ran the SocketCAN checks: none reported"
-fi
+nested "with-vcan ran the SocketCAN checks" "$tmp/inner" "$rc"
 
 # ---- with-vcan --timeout where a vcan is ----------------------------------
 echo "== tools/with-vcan --timeout (in the guest, where vcan0 is the host's)"
 "$tools/vcan-vm" --timeout 300 -- "$self" --with-vcan >"$tmp/wv" 2>&1
 rc=$?
 cat "$tmp/wv"
-p=$(grep -c '^PASS: ' "$tmp/wv"); f=$(grep -c '^FAIL: ' "$tmp/wv")
-passed=$((passed + p)); failed=$((failed + f))
-if [ "$rc" -ne 0 ] && [ "$f" -eq 0 ]; then
-    fail "the with-vcan checks in the guest: exit status $rc"
-elif [ "$p" -eq 0 ]; then
-    fail "the with-vcan checks in the guest: none reported"
-fi
+nested "the with-vcan checks in the guest" "$tmp/wv" "$rc"
 
 # ---- vcan-vm: exit statuses, streams, writable shares, timeouts -----------
 echo "== tools/vcan-vm"
