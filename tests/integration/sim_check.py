@@ -18,6 +18,7 @@ import os
 import queue
 import select
 import signal
+import socket
 import struct
 import subprocess
 import sys
@@ -25,6 +26,7 @@ import tempfile
 import threading
 import time
 
+import can
 import canopen
 
 WAIT_S = 20.0  # bound on one wait for an event (the guest is emulated)
@@ -107,6 +109,40 @@ def wait_sdo(node, index, sub, pred, tries=200):
     return v
 
 
+SO_RCVBUFFORCE = 33  # Linux; the socket module does not name it
+RCVBUF_BYTES = 8 << 20
+
+
+class Lag(can.Listener):
+    """The longest wait of a received frame between the kernel's receive
+    stamp and the peer's reading of it: a printed figure that says, when a
+    wait times out, whether the peer had fallen behind."""
+
+    def __init__(self):
+        self.max_s = 0.0
+
+    def on_message_received(self, msg):
+        self.max_s = max(self.max_s, time.time() - msg.timestamp)
+
+
+def connect(iface, cob_ids, lag=None):
+    """A canopen network on iface that receives only cob_ids (a kernel
+    filter) into a socket buffer of RCVBUF_BYTES.  In an emulated guest on a
+    loaded host this Python peer reads fewer than 100 frames a second while
+    the simulator, whose realtime steps all overrun, uses a whole vCPU:
+    taking every frame (its own SYNCs too) into the default 212 kB, it fell
+    5 s behind and lost SDO answers that were on the bus (candump shows
+    them).  Filtered and buffered, falling behind is only a delay, which
+    WAIT_S bounds."""
+    net = canopen.Network()
+    net.connect(interface="socketcan", channel=iface,
+                can_filters=[{"can_id": c, "can_mask": 0x7FF} for c in cob_ids])
+    net.bus.socket.setsockopt(socket.SOL_SOCKET, SO_RCVBUFFORCE, RCVBUF_BYTES)
+    if lag is not None:
+        net.notifier.add_listener(lag)
+    return net
+
+
 def add_node(net, node_id, eds):
     """A remote node on net whose SDO client waits WAIT_S for an answer: in
     an emulated guest on a loaded host the simulator has taken longer than
@@ -128,8 +164,9 @@ def enable_cst(node):
 # ---------------------------------------------------------------------------
 def realtime_checks(a, cp):
     truth = f"/hx-sim-check-{os.getpid()}"
-    net = canopen.Network()
-    net.connect(interface="socketcan", channel=a.iface)
+    lag = Lag()
+    net = connect(a.iface, [0x701, 0x704, 0x706, 0x181, 0x083] +
+                  [0x580 + i for i in range(1, 6)], lag)
     fr = Frames(net, [0x701, 0x704, 0x706, 0x181, 0x083, 0x582])
     # Arms not coupled through the plate: node 1 alone is driven, and the
     # limp arms must not drag it around (the config file path is tested too).
@@ -220,52 +257,56 @@ def realtime_checks(a, cp):
         r1["Controlword"].raw = 0x0F
         r1["Target torque"].raw = 0
         fr.drain(0x181)
-        net.sync.start(0.01)
-        r1.start(0.01)
-        f = fr.get(0x181)
-        check(f is not None and len(f) == 6 and struct.unpack_from("<H", f)[0] & 0x6F == 0x27,
-              f"TPDO1 on the bus in the new layout: {len(f) if f else 0} bytes "
-              f"(statusword {struct.unpack_from('<H', f)[0]:#06x})" if f else "no TPDO1")
+        # 20 ms: the TPDO1s that follow are most of what the peer reads.
+        net.sync.start(0.02)
+        r1.start(0.02)
+        try:
+            f = fr.get(0x181)
+            check(f is not None and len(f) == 6 and struct.unpack_from("<H", f)[0] & 0x6F == 0x27,
+                  f"TPDO1 on the bus in the new layout: {len(f) if f else 0} bytes "
+                  f"(statusword {struct.unpack_from('<H', f)[0]:#06x})" if f else "no TPDO1")
 
-        def position_when(moved, max_frames):
-            """0x6064 from the TPDO1s that follow, at the first that satisfies
-            moved or after max_frames, and how many were read; None if they
-            stop.  A fixed number of frames would not do: how far a torque
-            moves the arm in it depends on how far the realtime physics lags
-            the SYNCs, and in an emulated guest on a loaded host the +600
-            phase of 25 frames once left the arm rising through all of the
-            -600 phase's 25."""
-            fr.drain(0x181)
-            pos = None
-            for n in range(1, max_frames + 1):
-                f = fr.get(0x181)
-                if f is None or len(f) != 6:
-                    return None, n
-                pos = struct.unpack_from("<i", f, 2)[0]
-                if moved(pos):
-                    break
-            return pos, n
+            def position_when(moved, max_frames):
+                """0x6064 from the TPDO1s that follow, at the first that satisfies
+                moved or after max_frames, and how many were read; None if they
+                stop.  A fixed number of frames would not do: how far a torque
+                moves the arm in it depends on how far the realtime physics lags
+                the SYNCs, and in an emulated guest on a loaded host the +600
+                phase of 25 frames once left the arm rising through all of the
+                -600 phase's 25."""
+                fr.drain(0x181)
+                pos = None
+                for n in range(1, max_frames + 1):
+                    f = fr.get(0x181)
+                    if f is None or len(f) != 6:
+                        return None, n
+                    pos = struct.unpack_from("<i", f, 2)[0]
+                    if moved(pos):
+                        break
+                return pos, n
 
-        def never(_pos):
-            return False
+            def never(_pos):
+                return False
 
-        p0, _ = position_when(never, 2)
-        r1["Target torque"].raw = 600
-        r1.update()
-        p1, n1 = position_when(lambda pos: p0 is not None and pos > p0 + 500, 500)
-        r1["Target torque"].raw = -600
-        r1.update()
-        p2, n2 = position_when(lambda pos: p1 is not None and pos < p1 - 500, 500)
-        r1["Target torque"].raw = 0
-        r1.update()
-        position_when(never, 5)
+            p0, _ = position_when(never, 2)
+            r1["Target torque"].raw = 600
+            r1.update()
+            p1, n1 = position_when(lambda pos: p0 is not None and pos > p0 + 500, 500)
+            r1["Target torque"].raw = -600
+            r1.update()
+            p2, n2 = position_when(lambda pos: p1 is not None and pos < p1 - 500, 500)
+            r1["Target torque"].raw = 0
+            r1.update()
+            position_when(never, 5)
+        finally:
+            # What follows needs no SYNC; without the TPDO1s the peer catches up.
+            r1.stop()
+            net.sync.stop()
         ok = None not in (p0, p1, p2)
         check(ok and p1 > p0 + 500, f"+600 per mille: 0x6064 rises {p0} -> {p1} ({n1} TPDO1s)")
         check(ok and p2 < p1 - 500, f"-600 per mille: 0x6064 falls {p1} -> {p2} ({n2} TPDO1s)")
         tq = int.from_bytes(node.sdo.upload(0x6077, 0), "little", signed=True)
         check(tq == 0, f"0x6077 torque actual {tq} after the command went back to 0")
-
-        r1.stop()
 
         # Faults.
         n2 = add_node(net, 2, a.eds)
@@ -325,9 +366,9 @@ def realtime_checks(a, cp):
     except Exception as e:  # reported here, so that the simulator's account follows
         check(False, f"realtime checks: {e!r}")
     finally:
-        net.sync.stop()
         rc, err = sim.stop()
         net.disconnect()
+    print(f"the peer read frames up to {lag.max_s:.3f} s after they arrived")
     check(rc == 0, f"hexa-sim stops on SIGTERM with status 0 (status {rc}) {err.strip()}")
     check(not os.path.exists("/dev/shm" + truth), "the truth object is removed on exit")
 
