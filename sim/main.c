@@ -45,7 +45,7 @@ static void on_signal(int sig)
 typedef struct sim_node {
     hx_drive drive;
     int id;
-    bool silent, no_heartbeat, sdo_abort;
+    bool silent, no_heartbeat, sdo_abort, stuck;
     uint32_t abort_code;
     /* sdo-abort: the request the drive's SDO server would have taken, held
      * for the abort until process() has applied the NMT commands before it */
@@ -111,7 +111,9 @@ static void usage(FILE *out)
             "                          0x2310), no-heartbeat (heartbeats stop, a boot-up\n"
             "                          still goes), sdo-abort (every SDO request aborted\n"
             "                          with CODE, default 0x08000000, while SDO is\n"
-            "                          allowed), silent;\n"
+            "                          allowed), silent, stuck (the drive keeps its\n"
+            "                          CiA 402 state whatever the controlword says: a\n"
+            "                          stop is never confirmed; faults still act);\n"
             "                          WHEN a simulated time in ms, 0..18446744073709\n"
             "                          (default 0), usr1 or usr2 (on that signal);\n"
             "                          NODE 1..127, CODE 0x1..0xFFFF for emcy,\n"
@@ -383,6 +385,9 @@ static void process_drives(sim *s)
         hx_402_drive_set_actual(hx_drive_axis(&n->drive), st.encoder_counts[i],
                                 (int32_t)lrintf(vel),
                                 permille(st.applied_torque_nm[i], s->cfg.rated_torque_nm));
+        /* every step: an NMT reset node re-initialises the axis, which releases it */
+        if (n->stuck)
+            hx_402_drive_set_stuck(hx_drive_axis(&n->drive), true);
         hx_can_frame tx[HX_DRIVE_TX_MAX];
         size_t count = 0;
         if (hx_drive_process(&n->drive, now, tx, HX_DRIVE_TX_MAX, &count) != HX_OK)
@@ -419,6 +424,7 @@ static void activate(sim *s, int k)
             n->abort_code = f->code;
             break;
         case HX_SIM_FAULT_SILENT: n->silent = true; break;
+        case HX_SIM_FAULT_STUCK: n->stuck = true; break;
         }
     }
     if (s->cfg.verbose)

@@ -185,6 +185,7 @@ static int parse_kind(const char *s, hx_sim_fault_kind *k)
         {"emcy", HX_SIM_FAULT_EMCY},           {"fault", HX_SIM_FAULT_EMCY},
         {"no-heartbeat", HX_SIM_FAULT_NO_HEARTBEAT},
         {"sdo-abort", HX_SIM_FAULT_SDO_ABORT}, {"silent", HX_SIM_FAULT_SILENT},
+        {"stuck", HX_SIM_FAULT_STUCK},
     };
     for (size_t i = 0; i < sizeof kinds / sizeof kinds[0]; i++)
         if (strcasecmp(s, kinds[i].name) == 0) {
@@ -194,7 +195,7 @@ static int parse_kind(const char *s, hx_sim_fault_kind *k)
     return -1;
 }
 
-#define KIND_NAMES "emcy, no-heartbeat, sdo-abort or silent"
+#define KIND_NAMES "emcy, no-heartbeat, sdo-abort, silent or stuck"
 
 /* A fault's start: usr1, usr2 or a simulated time in ms.  0 or -1 (why). */
 static int parse_trigger(const char *s, hx_sim_trigger *t, uint64_t *at_ms, char *why,
@@ -220,6 +221,11 @@ static int parse_trigger(const char *s, hx_sim_trigger *t, uint64_t *at_ms, char
 
 /* An EMCY error code is 16 bits; an SDO abort code 32. */
 #define EMCY_CODE_MAX 0xFFFFu
+
+static bool takes_code(hx_sim_fault_kind kind)
+{
+    return kind == HX_SIM_FAULT_EMCY || kind == HX_SIM_FAULT_SDO_ABORT;
+}
 
 static uint32_t default_code(hx_sim_fault_kind kind)
 {
@@ -276,6 +282,10 @@ int hx_sim_parse_fault(const char *spec, hx_sim_fault *f, char *err, size_t err_
     if (when != NULL && parse_trigger(when, &f->trigger, &f->at_ms, why, sizeof why) != 0)
         goto bad;
     f->code = default_code(f->kind);
+    if (code != NULL && !takes_code(f->kind)) {
+        msg(why, sizeof why, "kind '%s' takes no code (only emcy and sdo-abort do)", kind);
+        goto bad;
+    }
     if (code != NULL) {
         uint64_t max = f->kind == HX_SIM_FAULT_EMCY ? EMCY_CODE_MAX : UINT32_MAX;
         if (get_code(f->kind == HX_SIM_FAULT_EMCY ? "EMCY code" : "code", code, max, &v, why,
@@ -625,6 +635,11 @@ static int faults_check(const ini_ctx *x, char *err, size_t n)
         hx_sim_fault *f = &c->faults[i];
         if (x->fault_code_line[i] == 0)
             f->code = default_code(f->kind);
+        if (x->fault_code_line[i] != 0 && !takes_code(f->kind)) {
+            msg(err, n, "%s:%u: [fault%d] code: this kind takes no code (only emcy and "
+                "sdo-abort do)", x->file, x->fault_code_line[i], i + 1);
+            return -1;
+        }
         if (f->kind == HX_SIM_FAULT_EMCY && f->code > EMCY_CODE_MAX) {
             msg(err, n, "%s:%u: [fault%d] code 0x%X is out of range 1..%u for kind emcy (an "
                 "EMCY error code has 16 bits)", x->file, x->fault_code_line[i], i + 1,

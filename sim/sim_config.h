@@ -29,7 +29,9 @@ typedef enum hx_sim_fault_kind {
     HX_SIM_FAULT_EMCY = 0,     /* CiA 402 fault: EMCY with code, statusword Fault */
     HX_SIM_FAULT_NO_HEARTBEAT, /* the node's heartbeats are no longer sent */
     HX_SIM_FAULT_SDO_ABORT,    /* every SDO request is answered with an abort */
-    HX_SIM_FAULT_SILENT        /* the node neither receives nor sends anything */
+    HX_SIM_FAULT_SILENT,       /* the node neither receives nor sends anything */
+    HX_SIM_FAULT_STUCK         /* the drive keeps its CiA 402 state whatever the
+                                  controlword says (hx_402_drive_set_stuck) */
 } hx_sim_fault_kind;
 
 typedef enum hx_sim_trigger {

@@ -229,6 +229,14 @@ static uint16_t encode(const hx_402_drive *d)
     return sw;
 }
 
+int hx_402_drive_set_stuck(hx_402_drive *d, bool stuck)
+{
+    if (d == NULL)
+        return HX_EINVAL;
+    d->stuck = stuck;
+    return HX_OK;
+}
+
 int hx_402_drive_process(hx_402_drive *d, uint64_t now_ns, uint32_t *events)
 {
     hx_402_state before;
@@ -253,14 +261,16 @@ int hx_402_drive_process(hx_402_drive *d, uint64_t now_ns, uint32_t *events)
     } else if (d->state == HX_402_FAULT_REACTION_ACTIVE) {
         if (now_ns - d->reaction_ns >= (uint64_t)d->cfg.fault_reaction_ms * MS_NS)
             d->state = HX_402_FAULT;                                   /* 14 */
+    } else if (d->state == HX_402_NOT_READY_TO_SWITCH_ON) {
+        d->state = HX_402_SWITCH_ON_DISABLED;                          /* 1 */
+    } else if (d->stuck) {
+        /* no command is taken */
     } else if (d->state == HX_402_FAULT) {
         if (edge) {
             d->state = HX_402_SWITCH_ON_DISABLED;                      /* 15 */
             d->error_code = 0;
             *events |= HX_402_DRIVE_EV_FAULT_RESET;
         }
-    } else if (d->state == HX_402_NOT_READY_TO_SWITCH_ON) {
-        d->state = HX_402_SWITCH_ON_DISABLED;                          /* 1 */
     } else {
         d->state = next_state(d->state, decode_cw(d->controlword));
     }

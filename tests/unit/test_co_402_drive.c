@@ -141,6 +141,48 @@ static void test_fault_and_reset(void **state)
     assert_int_equal(d.statusword, 0x0250);
 }
 
+/* A stuck drive keeps Operation enabled through disable operation (5),
+ * quick stop (11) and disable voltage (9), still faults, and takes no
+ * fault reset; released, it obeys again. */
+static void test_stuck_ignores_commands(void **state)
+{
+    (void)state;
+    hx_402_drive d = make();
+    assert_int_equal(hx_402_drive_set_stuck(NULL, true), HX_EINVAL);
+    assert_int_equal(hx_402_drive_set_stuck(&d, true), HX_OK);
+    step(&d, 0x0000); /* transition 1 is automatic: it still happens */
+    assert_int_equal(d.state, HX_402_SWITCH_ON_DISABLED);
+    step(&d, 0x0006);
+    assert_int_equal(d.state, HX_402_SWITCH_ON_DISABLED);
+    hx_402_drive_set_stuck(&d, false);
+    d.mode = 10;
+    step(&d, 0x0006);
+    step(&d, 0x0007);
+    step(&d, 0x000F);
+    assert_int_equal(d.state, HX_402_OPERATION_ENABLED);
+    hx_402_drive_set_stuck(&d, true);
+    static const uint16_t stops[] = { 0x0007, 0x0002, 0x0000, 0x0006 };
+    for (size_t i = 0; i < sizeof stops / sizeof stops[0]; i++) {
+        assert_int_equal(step(&d, stops[i]) & HX_402_DRIVE_EV_STATE, 0);
+        assert_int_equal(d.statusword, 0x1637);
+    }
+    hx_402_drive_fault(&d, 0x2310);
+    assert_int_equal(step(&d, 0x0000) & HX_402_DRIVE_EV_FAULT, HX_402_DRIVE_EV_FAULT);
+    step(&d, 0x0000);
+    assert_int_equal(d.state, HX_402_FAULT);
+    step(&d, 0x0080);
+    assert_int_equal(d.state, HX_402_FAULT);
+    hx_402_drive_set_stuck(&d, false);
+    step(&d, 0x0000);
+    step(&d, 0x0080);
+    assert_int_equal(d.state, HX_402_SWITCH_ON_DISABLED);
+    hx_402_drive_config c = d.cfg;
+    assert_int_equal(hx_402_drive_init(&d, &c), HX_OK);
+    step(&d, 0x0000);
+    step(&d, 0x0006);
+    assert_int_equal(d.state, HX_402_READY_TO_SWITCH_ON); /* init released it */
+}
+
 static void test_fault_reaction_time(void **state)
 {
     (void)state;
@@ -304,6 +346,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_transition_table),
     cmocka_unit_test(test_switch_on_and_enable_takes_two_steps),
     cmocka_unit_test(test_fault_and_reset),
+    cmocka_unit_test(test_stuck_ignores_commands),
     cmocka_unit_test(test_fault_reaction_time),
     cmocka_unit_test(test_gating_and_limits),
     cmocka_unit_test(test_csp_lower_position_limit),

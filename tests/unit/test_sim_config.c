@@ -270,6 +270,13 @@ static void decimal_and_hex_accepted(void **state)
     assert_int_equal(f.code, 0x2310);
     assert_int_equal(hx_sim_parse_fault("8:silent@0", &f, err, sizeof err), 0);
     assert_int_equal(f.node_id, 8);
+    assert_int_equal(hx_sim_parse_fault("2:STUCK@1500", &f, err, sizeof err), 0);
+    assert_int_equal(f.kind, HX_SIM_FAULT_STUCK);
+    assert_true(f.at_ms == 1500 && f.code == 0);
+    assert_int_not_equal(hx_sim_parse_fault("2:stuck:0x10", &f, err, sizeof err), 0);
+    assert_has(err, "'2:stuck:0x10'");
+    assert_has(err, "takes no code");
+    ini_rejects("[fault1]\ncode = 5\nnode = 3\nkind = silent\n", 2, "takes no code");
 }
 
 /* ---- 4. every error names the file, line and key ---- */

@@ -114,6 +114,7 @@ typedef struct hx_402_drive {
     hx_402_state state;
     bool last_reset_bit;
     bool fault_pending;
+    bool stuck;
     uint16_t fault_request;
     uint16_t error_code;
     uint64_t reaction_ns;
@@ -148,6 +149,17 @@ void hx_402_drive_set_actual(hx_402_drive *d, int32_t position, int32_t velocity
  * @retval HX_EINVAL NULL, or code 0 (that means "no error")
  */
 int hx_402_drive_fault(hx_402_drive *d, uint16_t code);
+
+/**
+ * @brief Fault injection for a simulator: a drive that no longer obeys its
+ *        master.  While stuck, the controlword takes no transition, fault
+ *        reset included: the drive stays in its state whatever it is told
+ *        (a disable or quick stop is never confirmed).  Faults and the
+ *        automatic transitions (1, 13, 14) still happen; init clears it.
+ * @retval HX_OK     set or cleared
+ * @retval HX_EINVAL NULL
+ */
+int hx_402_drive_set_stuck(hx_402_drive *d, bool stuck);
 
 /**
  * @brief One step: mode display, one transition, statusword.
