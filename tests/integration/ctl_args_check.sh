@@ -20,6 +20,11 @@
 # 4. Hybrid modes without a camera: a missing --calib, a --vision-config with
 #    an unknown key, a --video in a missing directory are exit 2 naming the
 #    file; good ones reach the bus (exit 3) and leave nothing written.
+# 5. The shipped apps/hexa-ctl.ini reaches the bus; bad lines (an unknown
+#    key or section, a bad number, a value out of range, five nodes, an
+#    unknown mode, a line that is not key = value, an unreachable target)
+#    are exit 2 with FILE:LINE:; an unreachable --target is exit 2 naming
+#    the arm.
 # Last line "ctl-args: N passed, M failed"; status 1 on any failure.
 set -uo pipefail
 cd "$(dirname "$0")/../.."
@@ -135,6 +140,29 @@ check "good vision files: run.csv as it was" same "$D/run.csv" precious
 
 out=$("$CTL" --help 2>&1); rc=$?
 check "--help: exit 0" test $rc -eq 0
+says "--help" "usage: hexa-ctl"
 says "--help" ".FILE.part-XXXXXX"
 says "--help" "4 a log or the video could not be written"
+
+# ---- 5. the shipped file, bad lines -------------------------------------------
+run 3 "apps/hexa-ctl.ini reaches the bus" -c apps/hexa-ctl.ini -i $IF
+says "apps/hexa-ctl.ini" "$IF"
+bad_line() {  # NAME LINE TEXT
+    local f=$TMP/$1.ini
+    printf '%b' "$3" >"$f"
+    run 2 "$1" -c "$f" -i $IF
+    says "$1" "$f:$2: "
+}
+bad_line unknown-key 3 '[pid]\nkp = 2\nkq = 1\n'
+bad_line unknown-vision-key 3 '; c\n[vision]\nk = 1\n'
+bad_line unknown-section 3 '; c\n[visoin]\nk = 1\n'
+says unknown-section 'unknown section [visoin]'
+bad_line bad-number 2 '[loop]\nrate_hz = fast\n'
+bad_line out-of-range 3 '[bus]\n\npdo_miss_limit = -1\n'
+bad_line bad-nodes 2 '[bus]\nnodes = 1,2,3,4,5\n'
+bad_line bad-mode 2 '[trajectory]\nmode = spiral\n'
+bad_line not-key-value 2 '[pid]\nkp 2\n'
+bad_line unreachable-target 3 '[trajectory]\nmode = p2p\ntarget = 0,0,400,0,0,0\n'
+run 2 "unreachable --target" --target 200,0,200,0,0,0 -i $IF
+check "unreachable --target: names the arm" grep -qE 'unreachable: arm [1-6]' <<<"$out"
 summary ctl-args

@@ -11,8 +11,9 @@
 # sim pace the loop (hexa-ctl's trajectory time is cycles x period).  Timing
 # figures of such runs describe the guest, not the controller.
 #
-# 1. --help, the shipped apps/hexa-ctl.ini, bad lines (FILE:LINE:, status 2),
-#    an unreachable target (status 2, the arm and the reason).
+# (1. The configuration checks, which need no bus, are ctl_args_check.sh's,
+#    on the host: each start of hexa-ctl, linked to OpenCV, takes seconds of
+#    emulated time in the guest.)
 # 2. Point to point: exit 0; the candump trace of the run decodes with the DBC
 #    and its PDOs are the positions and torques the CSV logged
 #    (trace_vs_log.py); from the CSV, at the end of the settle time every
@@ -46,29 +47,6 @@ SIM_PID=
 cleanup() { [ -n "$SIM_PID" ] && kill "$SIM_PID" 2>/dev/null; candump_stop; rm -rf "$TMP"; }
 trap cleanup EXIT
 
-
-# ---- 1. configuration -------------------------------------------------------
-out=$("$CTL" --help 2>&1); rc=$?
-if [ $rc -eq 0 ] && grep -q '^usage: hexa-ctl' <<<"$out" && grep -q -- '--log' <<<"$out"; then pass "--help"; else fail "--help (status $rc)"; fi
-out=$("$CTL" -c apps/hexa-ctl.ini -i hxnosuch0 2>&1); rc=$?
-if [ $rc -eq 3 ] && grep -q hxnosuch0 <<<"$out"; then pass "apps/hexa-ctl.ini accepted (then: $out)"; else fail "apps/hexa-ctl.ini: status $rc: $out"; fi
-bad_line() {
-    local name=$1 line=$2 f=$TMP/$1.ini
-    printf '%b' "$3" >"$f"
-    out=$("$CTL" -c "$f" -i hxnosuch0 2>&1); rc=$?
-    if [ $rc -eq 2 ] && grep -q "$f:$line: " <<<"$out"; then pass "$name: status 2, '$out'"
-    else fail "$name: status $rc (want 2), '$out' (want $f:$line:)"; fi
-}
-bad_line unknown-key 3 '[pid]\nkp = 2\nkq = 1\n'
-bad_line unknown-section 3 '; c\n[vision]\nk = 1\n'
-bad_line bad-number 2 '[loop]\nrate_hz = fast\n'
-bad_line out-of-range 3 '[bus]\n\npdo_miss_limit = -1\n'
-bad_line bad-nodes 2 '[bus]\nnodes = 1,2,3,4,5\n'
-bad_line bad-mode 2 '[trajectory]\nmode = spiral\n'
-bad_line not-key-value 2 '[pid]\nkp 2\n'
-bad_line unreachable-target 3 '[trajectory]\nmode = p2p\ntarget = 0,0,400,0,0,0\n'
-out=$("$CTL" --target 200,0,200,0,0,0 -i hxnosuch0 2>&1); rc=$?
-if [ $rc -eq 2 ] && grep -q 'unreachable: arm [1-6]' <<<"$out"; then pass "unreachable --target: '$out'"; else fail "unreachable --target: status $rc, '$out'"; fi
 
 # ---- running against the simulator -----------------------------------------
 # Test settings: the shipped file plus the lockstep pacing (see above).  The
