@@ -479,7 +479,8 @@ static void usage(FILE *f)
           "at the end of the run only (it is started once the drives are up).\n"
           "Exit status: 0 trajectory done, or stopped by SIGINT/SIGTERM after a\n"
           "quick stop; 1 a fault (heartbeat lost, EMCY, drive fault, following error,\n"
-          "unreachable pose, bus-off, TPDOs lost) after a quick stop; 2 usage or\n"
+          "unreachable pose, bus-off, TPDOs lost) after a quick stop, or a drive that\n"
+          "did not confirm the stop at the end (named on stderr); 2 usage or\n"
           "configuration error (FILE:LINE: reason, or the option); 3 bring-up failed\n"
           "(bus, boot, or any fault before all six drives are in Operation enabled,\n"
           "[loop] enable_timeout_ms passing included: then after a quick stop);\n"
@@ -1075,12 +1076,15 @@ int main(int argc, char **argv)
                             have_theta[i] ? hx_402_state_str(sd[i].seen) : "no TPDO1 ever",
                             have_theta[i] && sd[i].gone ? " (last seen; no TPDO now)" : "",
                             unconfirmed & (1u << i) ? ", stop not confirmed" : "");
+                /* A drive that did not confirm may still be powered and
+                 * moving: that ends no run as a success. */
                 if (unconfirmed != 0 && settled)
-                    fprintf(stderr, "hexa-ctl: not every drive confirmed the stop: those named "
-                                    "sent no TPDO1 after it went out\n");
+                    fault("not every drive confirmed the stop: those named sent no TPDO1 "
+                          "after it went out");
                 else if (unconfirmed != 0)
-                    fprintf(stderr, "hexa-ctl: not every drive confirmed the stop within %u ms%s\n",
-                            cfg.stop_timeout_ms, bus_off ? " (the bus is still off)" : "");
+                    fault("not every drive confirmed the stop within %u ms ([loop] "
+                          "stop_timeout_ms)%s", cfg.stop_timeout_ms,
+                          bus_off ? " (the bus is still off)" : "");
                 break;
             }
         }

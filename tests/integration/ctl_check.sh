@@ -31,6 +31,9 @@
 #    failed bring-up, exit 3 (as --help says), not 1.
 # 6. Heartbeats stop on node 5 (TPDOs go on): "heartbeat lost", exit 1.
 # 7. SIGINT during the motion: quick stop on every drive, exit 0.
+# 8. Node 4 stuck from 300 ms (its drive ignores the controlword): the run
+#    ends, the disable is confirmed by every drive but node 4, which is
+#    named, and the end is a fault, exit 1, not a success.
 # Last line "ctl: N passed, M failed"; status 1 on any failure.
 set -uo pipefail
 cd "$(dirname "$0")/../.."
@@ -128,11 +131,13 @@ else
 fi
 
 # run_fault NAME CTL-CONFIG SIM-OPTIONS... : hexa-ctl against a fresh
-# simulator; its status in $rc, stderr in $TMP/NAME.err
+# simulator, a 3 s move and 1 s settle (FAULT_RUN overrides the two options);
+# its status in $rc, stderr in $TMP/NAME.err
 run_fault() {
     local name=$1 cfg=$2; shift 2
     if ! start_sim "$@"; then rc=-1; stop_sim; return; fi
-    "$CTL" -c "$cfg" -i "$IFACE" --target $TARGET --duration 3 --settle 1 --log "$TMP/$name.csv" 2>"$TMP/$name.err"; rc=$?
+    # shellcheck disable=SC2086 # FAULT_RUN is two options
+    "$CTL" -c "$cfg" -i "$IFACE" --target $TARGET ${FAULT_RUN:---duration 3 --settle 1} --log "$TMP/$name.csv" 2>"$TMP/$name.err"; rc=$?
     stop_sim
     grep -E 'FAULT|quick stop|stopped|exit' "$TMP/$name.err" | head -8
 }
@@ -181,6 +186,19 @@ if [ $rc -eq 1 ] && grep -q 'node 5 (arm 5): heartbeat lost' "$TMP/hb.err"; then
     pass "no heartbeat from node 5: reported, exit 1"
 else
     fail "no heartbeat from node 5: exit $rc: $(grep FAULT "$TMP/hb.err" | head -1)"
+fi
+
+# ---- 8. a drive that does not take the stop ------------------------------------
+# a short run: the whole of it goes through, to the stop at its end
+FAULT_RUN="--duration 0.5 --settle 0.2" run_fault stuck "$CFG" --fault 4:stuck@300
+others=$(grep -cE '^hexa-ctl: node [12356] \(arm [12356]\): Switched on$' "$TMP/stuck.err")
+if [ $rc -eq 1 ] && [ "$others" -eq 5 ] &&
+   grep -q 'done: disabling operation on every drive' "$TMP/stuck.err" &&
+   grep -qx 'hexa-ctl: node 4 (arm 4): Operation enabled, stop not confirmed' "$TMP/stuck.err" &&
+   grep -q 'FAULT: not every drive confirmed the stop within' "$TMP/stuck.err"; then
+    pass "node 4 stuck: the other five disabled, node 4 named as not confirming, exit 1"
+else
+    fail "node 4 stuck: exit $rc (want 1), $others of 5 others Switched on: $(grep -E 'node 4|FAULT|exit' "$TMP/stuck.err" | head -3)"
 fi
 
 # ---- 7. SIGINT -----------------------------------------------------------------
