@@ -63,10 +63,13 @@ trap cleanup EXIT
 # once went on without them (the same stretch), so that their positions in
 # the trace no longer matched the log.  Only the simulator-killed check
 # (CFG_KILL) keeps 40 ms, since its 300 ms bound is 3 missed cycles of it.
+# The stop at the end is waited for on the guest's clock as well: the
+# shipped 100 ms is 5 cycles of a stretched guest, where a drive that does
+# not confirm in time makes the run a fault; 2000 ms.
 ctl_cfg() {  # TPDO_WAIT_MS
     cat apps/hexa-ctl.ini
     printf '\n[bus]\nheartbeat_ms = 20\nheartbeat_timeout_ms = 1000\npdo_miss_limit = 3\n'
-    printf '[loop]\ntpdo_wait_ms = %s\n' "$1"
+    printf '[loop]\ntpdo_wait_ms = %s\nstop_timeout_ms = 2000\n' "$1"
 }
 CFG=$TMP/ctl.ini CFG_KILL=$TMP/ctl-kill.ini
 ctl_cfg 1000 >"$CFG"

@@ -49,7 +49,7 @@ for f in "$CALIB_DIR/calib.yaml" "$CALIB_DIR/vision.ini"; do
 done
 
 # The shipped settings plus: lockstep pacing and heartbeats every 20
-# simulated ms (ctl_check.sh explains both), a heartbeat consumer time for
+# simulated ms (ctl_check.sh explains both, and the stop's timeout), a heartbeat consumer time for
 # the guest's clock, a measurement timeout for it too (the 5 s shipped is
 # wall time; an emulated guest on a loaded machine once took longer for one
 # stereo pair, and the target went PID-only: this check is about accuracy,
@@ -57,7 +57,7 @@ done
 # truth object as the camera.
 CFG=$TMP/ctl.ini
 { cat apps/hexa-ctl.ini
-  printf '\n[loop]\ntpdo_wait_ms = 1000\n[bus]\nheartbeat_ms = 20\nheartbeat_timeout_ms = 3000\n'
+  printf '\n[loop]\ntpdo_wait_ms = 1000\nstop_timeout_ms = 2000\n[bus]\nheartbeat_ms = 20\nheartbeat_timeout_ms = 3000\n'
   printf '[outer]\ntimeout_ms = 60000\n'
   printf '[vision]\ncalib = %s\nconfig = %s\nleft = %s\nright = %s\n' \
       "$CALIB_DIR/calib.yaml" "$CALIB_DIR/vision.ini" "$TRUTH" "$TRUTH"; } >"$CFG"
