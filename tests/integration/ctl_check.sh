@@ -191,19 +191,6 @@ else
     fail "no heartbeat from node 5: exit $rc: $(grep FAULT "$TMP/hb.err" | head -1)"
 fi
 
-# ---- 8. a drive that does not take the stop ------------------------------------
-# a short run: the whole of it goes through, to the stop at its end
-FAULT_RUN="--duration 0.5 --settle 0.2" run_fault stuck "$CFG" --fault 4:stuck@300
-others=$(grep -cE '^hexa-ctl: node [12356] \(arm [12356]\): Switched on$' "$TMP/stuck.err")
-if [ $rc -eq 1 ] && [ "$others" -eq 5 ] &&
-   grep -q 'done: disabling operation on every drive' "$TMP/stuck.err" &&
-   grep -qx 'hexa-ctl: node 4 (arm 4): Operation enabled, stop not confirmed' "$TMP/stuck.err" &&
-   grep -q 'FAULT: not every drive confirmed the stop within' "$TMP/stuck.err"; then
-    pass "node 4 stuck: the other five disabled, node 4 named as not confirming, exit 1"
-else
-    fail "node 4 stuck: exit $rc (want 1), $others of 5 others Switched on: $(grep -E 'node 4|FAULT|exit' "$TMP/stuck.err" | head -3)"
-fi
-
 # ---- 7. SIGINT -----------------------------------------------------------------
 # The motion lasts 20 s of simulated time; the signal goes as soon as hexa-ctl
 # says the drives are enabled and the motion began (its stderr read line by
@@ -234,6 +221,19 @@ if start_sim; then
     fi
 else
     fail "SIGINT: simulator not ready"; stop_sim
+fi
+
+# ---- 8. a drive that does not take the stop ------------------------------------
+# a short run: the whole of it goes through, to the stop at its end
+FAULT_RUN="--duration 0.5 --settle 0.2" run_fault stuck "$CFG" --fault 4:stuck@300
+others=$(grep -cE '^hexa-ctl: node [12356] \(arm [12356]\): Switched on$' "$TMP/stuck.err")
+if [ $rc -eq 1 ] && [ "$others" -eq 5 ] &&
+   grep -q 'done: disabling operation on every drive' "$TMP/stuck.err" &&
+   grep -qx 'hexa-ctl: node 4 (arm 4): Operation enabled, stop not confirmed' "$TMP/stuck.err" &&
+   grep -q 'FAULT: not every drive confirmed the stop within' "$TMP/stuck.err"; then
+    pass "node 4 stuck: the other five disabled, node 4 named as not confirming, exit 1"
+else
+    fail "node 4 stuck: exit $rc (want 1), $others of 5 others Switched on: $(grep -E 'node 4|FAULT|exit' "$TMP/stuck.err" | head -3)"
 fi
 
 summary ctl

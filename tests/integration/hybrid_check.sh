@@ -48,13 +48,13 @@ for f in "$CALIB_DIR/calib.yaml" "$CALIB_DIR/vision.ini"; do
     [ -r "$f" ] || { fail "no $f (run tools/demo-calib --out CALIB_DIR)"; summary hybrid; exit 1; }
 done
 
-# The shipped settings plus: lockstep pacing and heartbeats every 20
-# simulated ms (ctl_check.sh explains both, and the stop's timeout), a heartbeat consumer time for
-# the guest's clock, a measurement timeout for it too (the 5 s shipped is
-# wall time; an emulated guest on a loaded machine once took longer for one
-# stereo pair, and the target went PID-only: this check is about accuracy,
-# tools/demo waits 120 s likewise), the calibration, and the simulator's
-# truth object as the camera.
+# The shipped settings plus: lockstep pacing, heartbeats every 20 simulated
+# ms and the stop's timeout (ctl_check.sh explains all three), a heartbeat
+# consumer time for the guest's clock, a measurement timeout for it too
+# (the 5 s shipped is wall time; an emulated guest on a loaded machine once
+# took longer for one stereo pair, and the target went PID-only: this check
+# is about accuracy, tools/demo waits 120 s likewise), the calibration, and
+# the simulator's truth object as the camera.
 CFG=$TMP/ctl.ini
 { cat apps/hexa-ctl.ini
   printf '\n[loop]\ntpdo_wait_ms = 1000\nstop_timeout_ms = 2000\n[bus]\nheartbeat_ms = 20\nheartbeat_timeout_ms = 3000\n'

@@ -165,9 +165,10 @@ def enable_cst(node):
 def realtime_checks(a, cp):
     truth = f"/hx-sim-check-{os.getpid()}"
     lag = Lag()
-    net = connect(a.iface, [0x701, 0x704, 0x706, 0x181, 0x083] +
-                  [0x580 + i for i in range(1, 6)], lag)
-    fr = Frames(net, [0x701, 0x704, 0x706, 0x181, 0x083, 0x582])
+    queued = [0x701, 0x704, 0x706, 0x181, 0x083, 0x582]
+    sdo_answers = [0x580 + i for i in range(1, 6)]
+    net = connect(a.iface, sorted(set(queued + sdo_answers)), lag)
+    fr = Frames(net, queued)
     # Arms not coupled through the plate: node 1 alone is driven, and the
     # limp arms must not drag it around (the config file path is tested too).
     cfg = os.path.join(tempfile.mkdtemp(), "uncoupled.ini")
