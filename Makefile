@@ -27,6 +27,7 @@ export HX_VENV HX_STEREO_DATA
 # The project's archives, named before the source lists so that those can
 # refer to them (NAME_LIBS := $(VISION_A)).
 LIB_A      := $(B)/libhexavis.a
+LIB_PIC_A  := $(B)/pic/libhexavis.a
 DRV_A      := $(B)/libhexavis_drivers.a
 SIM_A      := $(B)/libhexavis_sim.a
 VISION_A   := $(B)/libhexavis_vision.a
@@ -85,10 +86,16 @@ OPENCV_LDLIBS := -lopencv_calib3d -lopencv_features2d -lopencv_flann -lopencv_vi
                -lopencv_imgcodecs -lopencv_imgproc -lopencv_core
 VISION_LDLIBS := $(OPENCV_LDLIBS) $(shell pkg-config --libs apriltag 2>/dev/null) -lstdc++
 SIM_LDLIBS  := $(shell pkg-config --libs box2d 2>/dev/null) $(VISION_LDLIBS)
+# Objects of drivers/, sim/ and apps/ are position-independent, since they may
+# go into a plugin (a shared object); lib/'s stay as they were for the
+# benchmarks and the programs, and a plugin links a position-independent twin
+# of the library, $(LIB_PIC_A).
+PIC         := -fPIC
 DEPFLAGS    := -MMD -MP
 LDLIBS      := -lm
 
 LIB_OBJS   := $(LIB_SRCS:%.c=$(B)/%.o)
+LIB_PIC_OBJS := $(LIB_SRCS:%.c=$(B)/pic/%.o)
 DRV_OBJS   := $(DRV_SRCS:%.c=$(B)/%.o)
 SUPPORT_OBJS := $(TEST_SUPPORT_SRCS:%.c=$(B)/%.o)
 SIM_OBJS   := $(patsubst %.cpp,$(B)/%.o,$(SIM_SRCS:%.c=$(B)/%.o))
@@ -109,7 +116,7 @@ endif
 lib: $(LIB_A)
 unit-tests: $(UNIT_BINS)
 benches: $(BENCH_BINS)
-programs: $(PROGRAMS:%=$(B)/%)
+programs: $(PROGRAMS:%=$(B)/%) $(PLUGINS:%=$(B)/%)
 
 $(B)/lib/%.o: lib/%.c
 	@mkdir -p $(@D)
@@ -119,13 +126,21 @@ $(LIB_A): $(LIB_OBJS)
 	@rm -f $@
 	$(AR) rcs $@ $^
 
+$(B)/pic/lib/%.o: lib/%.c
+	@mkdir -p $(@D)
+	$(CC) $(LIB_CFLAGS) $(PIC) $(DEPFLAGS) -c $< -o $@
+
+$(LIB_PIC_A): $(LIB_PIC_OBJS)
+	@rm -f $@
+	$(AR) rcs $@ $^
+
 $(DRV_A): $(DRV_OBJS)
 	@rm -f $@
 	$(AR) rcs $@ $^
 
 $(B)/drivers/%.o: drivers/%.c
 	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) $(DEPFLAGS) -c $< -o $@
+	$(CC) $(HOST_CFLAGS) $(PIC) $(DEPFLAGS) -c $< -o $@
 
 $(SIM_A): $(SIM_OBJS)
 	@rm -f $@
@@ -133,11 +148,11 @@ $(SIM_A): $(SIM_OBJS)
 
 $(B)/sim/%.o: sim/%.c
 	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) $(DEPFLAGS) -c $< -o $@
+	$(CC) $(HOST_CFLAGS) $(PIC) $(DEPFLAGS) -c $< -o $@
 
 $(B)/sim/%.o: sim/%.cpp
 	@mkdir -p $(@D)
-	$(CXX) $(HOST_CXXFLAGS) $(DEPFLAGS) -c $< -o $@
+	$(CXX) $(HOST_CXXFLAGS) $(PIC) $(DEPFLAGS) -c $< -o $@
 
 $(VISION_A): $(VISION_OBJS)
 	@rm -f $@
@@ -145,11 +160,11 @@ $(VISION_A): $(VISION_OBJS)
 
 $(B)/apps/%.o: apps/%.c
 	@mkdir -p $(@D)
-	$(CC) $(HOST_CFLAGS) $(DEPFLAGS) -c $< -o $@
+	$(CC) $(HOST_CFLAGS) $(PIC) $(DEPFLAGS) -c $< -o $@
 
 $(B)/apps/%.o: apps/%.cpp
 	@mkdir -p $(@D)
-	$(CXX) $(HOST_CXXFLAGS) $(DEPFLAGS) -c $< -o $@
+	$(CXX) $(HOST_CXXFLAGS) $(PIC) $(DEPFLAGS) -c $< -o $@
 
 $(B)/tools/%.o: tools/%.c
 	@mkdir -p $(@D)
@@ -164,6 +179,17 @@ $(B)/$(1): $$(patsubst %.c,$(B)/%.o,$$($(1)_SRCS)) $$($(1)_LIBS) $$(DRV_A) $$(LI
 PROGRAM_OBJS += $$(patsubst %.c,$(B)/%.o,$$($(1)_SRCS))
 endef
 $(foreach p,$(PROGRAMS),$(eval $(call program,$(p))))
+
+# A plugin NAME (a path such as apps/hexa-ctl-vision.so) is the same, as a
+# shared object: every symbol resolved when it is linked (-z defs), and only
+# those in the version script $(NAME_EXPORTS) visible from outside.
+define plugin
+$(B)/$(1): $$(patsubst %.c,$(B)/%.o,$$($(1)_SRCS)) $$($(1)_LIBS) $$(DRV_A) $$(LIB_PIC_A) $$($(1)_EXPORTS)
+	$$(CC) $$(OPT) -shared -Wl,-z,defs -Wl,--version-script=$$($(1)_EXPORTS) $$(filter %.o,$$^) \
+	    $$($(1)_LIBS) $$(DRV_A) $$(LIB_PIC_A) $$($(1)_LDLIBS) $$(LDLIBS) -o $$@
+PROGRAM_OBJS += $$(patsubst %.c,$(B)/%.o,$$($(1)_SRCS))
+endef
+$(foreach p,$(PLUGINS),$(eval $(call plugin,$(p))))
 
 $(B)/tests/%.o: tests/%.c
 	@mkdir -p $(@D)
@@ -249,4 +275,4 @@ install: lib
 clean:
 	rm -rf $(VARIANTS:%=$(O)/%) $(O)/hexavis-drives.dbc
 
--include $(VISION_OBJS:.o=.d) $(SIM_OBJS:.o=.d) $(PROGRAM_OBJS:.o=.d) $(LIB_OBJS:.o=.d) $(DRV_OBJS:.o=.d) $(SUPPORT_OBJS:.o=.d) $(UNIT_BINS:%=%.d) $(BENCH_BINS:%=%.d)
+-include $(VISION_OBJS:.o=.d) $(SIM_OBJS:.o=.d) $(PROGRAM_OBJS:.o=.d) $(LIB_OBJS:.o=.d) $(LIB_PIC_OBJS:.o=.d) $(DRV_OBJS:.o=.d) $(SUPPORT_OBJS:.o=.d) $(UNIT_BINS:%=%.d) $(BENCH_BINS:%=%.d)

@@ -10,10 +10,21 @@ apps/hx-pose_LIBS = $(VISION_A)
 apps/hx-pose_LDLIBS = $(VISION_LDLIBS)
 # The hybrid controller: six CiA 402 drives in CST, fixed-step PIDs from its own
 # SYNC, the vision outer loop in a thread of its own (apps/hexa-ctl.ini);
-# --help.  It links the simulator's library for the simulated camera
-# (sim/camera_truth.h), one of its three camera drivers.
+# --help.  The vision thread is a plugin beside it, loaded for hybrid runs
+# only, so that the controller itself needs neither OpenCV nor AprilTag.
 PROGRAMS += apps/hexa-ctl
 apps/hexa-ctl_SRCS := apps/hexa-ctl-src/main.c apps/hexa-ctl-src/config.c \
-	apps/hexa-ctl-src/sequencer.c apps/hexa-ctl-src/stop.c apps/hexa-ctl-src/vision_worker.c
-apps/hexa-ctl_LIBS = $(VISION_A) $(SIM_A)
-apps/hexa-ctl_LDLIBS = $(SIM_LDLIBS) -lpthread
+	apps/hexa-ctl-src/sequencer.c apps/hexa-ctl-src/stop.c apps/hexa-ctl-src/vision_plugin.c
+apps/hexa-ctl_LDLIBS = -ldl
+# A plugin NAME is built to build/<variant>/NAME from NAME_SRCS and the
+# archives in NAME_LIBS, like a program, and exports only what the version
+# script NAME_EXPORTS names.
+PLUGINS +=
+# hexa-ctl's vision thread (apps/hexa-ctl-src/vision_worker.h) and its three
+# camera drivers, the simulated one from the simulator's library
+# (sim/camera_truth.h).
+PLUGINS += apps/hexa-ctl-vision.so
+apps/hexa-ctl-vision.so_SRCS := apps/hexa-ctl-src/vision_worker.c apps/hexa-ctl-src/config.c
+apps/hexa-ctl-vision.so_LIBS = $(VISION_A) $(SIM_A)
+apps/hexa-ctl-vision.so_LDLIBS = $(SIM_LDLIBS) -lpthread
+apps/hexa-ctl-vision.so_EXPORTS := apps/hexa-ctl-src/vision_plugin.map

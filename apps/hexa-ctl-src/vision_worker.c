@@ -1,4 +1,6 @@
-/* hexa-ctl's vision thread: see vision_worker.h. */
+/* hexa-ctl's vision thread, built into the plugin hexa-ctl-vision.so: see
+ * vision_worker.h.  Only ctl_vision_entry leaves the plugin
+ * (vision_plugin.map). */
 #include "vision_worker.h"
 
 #include "camera.h"
@@ -23,7 +25,8 @@
 #include <time.h>
 #include <unistd.h>
 
-struct ctl_vision {
+typedef struct worker {
+    ctl_vision base; /* first: the program holds a ctl_vision * */
     /* the camera actually used is one of these */
     hx_camera_truth sim_cam;
     hx_camera_files file_cam;
@@ -49,7 +52,9 @@ struct ctl_vision {
     uint64_t cycle;                    /* atomic: written by the control thread */
     hx_vision_result result;           /* the worker's own */
     ctl_vision_reply scratch;          /* the worker's own */
-};
+} worker;
+
+static const ctl_vision_ops worker_ops;
 
 static double mono_ms(void)
 {
@@ -58,7 +63,7 @@ static double mono_ms(void)
     return (double)t.tv_sec * 1e3 + (double)t.tv_nsec * 1e-6;
 }
 
-static void measure(ctl_vision *v, const ctl_vision_job *job, ctl_vision_reply *r)
+static void measure(worker *v, const ctl_vision_job *job, ctl_vision_reply *r)
 {
     memset(r, 0, sizeof *r);
     r->job = *job;
@@ -107,9 +112,9 @@ static void measure(ctl_vision *v, const ctl_vision_job *job, ctl_vision_reply *
     }
 }
 
-static void *worker(void *arg)
+static void *work(void *arg)
 {
-    ctl_vision *v = arg;
+    worker *v = arg;
     /* Below the control thread, which owns the SYNC timing: on a busy machine
      * the measurement waits, not the cycle.  (Linux: nice is per thread.) */
     setpriority(PRIO_PROCESS, (id_t)syscall(SYS_gettid), 10);
@@ -131,7 +136,7 @@ static void *worker(void *arg)
     return NULL;
 }
 
-static int open_camera(ctl_vision *v, const ctl_config *cfg, char *msg, size_t msg_size)
+static int open_camera(worker *v, const ctl_config *cfg, char *msg, size_t msg_size)
 {
     switch (cfg->camera) {
     case CTL_CAMERA_SIM: {
@@ -164,7 +169,7 @@ static int open_camera(ctl_vision *v, const ctl_config *cfg, char *msg, size_t m
  * camera is opened, so that a wrong file is an error whether or not a
  * camera is there.  The image size of the calibration is checked against
  * the camera's afterwards. */
-static int make_pipeline(ctl_vision *v, const ctl_config *cfg, char *msg, size_t msg_size)
+static int make_pipeline(worker *v, const ctl_config *cfg, char *msg, size_t msg_size)
 {
     hx_vision_config vc = hx_vision_default_config();
     if (cfg->vision_config_path[0] != '\0') {
@@ -219,13 +224,14 @@ static int check_video(const char *path, char *msg, size_t msg_size)
     return 0;
 }
 
-int ctl_vision_start(const ctl_config *cfg, ctl_vision **out, char *msg, size_t msg_size)
+static int start(const ctl_config *cfg, ctl_vision **out, char *msg, size_t msg_size)
 {
-    ctl_vision *v = calloc(1, sizeof *v);
+    worker *v = calloc(1, sizeof *v);
     if (v == NULL) {
         snprintf(msg, msg_size, "vision: out of memory");
         return CTL_VISION_ECAMERA;
     }
+    v->base.ops = &worker_ops;
     v->control_name = ctl_control_str(cfg->control);
     v->video_every = cfg->video_every;
     snprintf(v->video_path, sizeof v->video_path, "%s", cfg->video_path);
@@ -253,7 +259,7 @@ int ctl_vision_start(const ctl_config *cfg, ctl_vision **out, char *msg, size_t 
                  (unsigned)v->fmt.width_px, (unsigned)v->fmt.height_px);
         goto fail;
     }
-    *out = v;
+    *out = &v->base;
     return 0;
 fail:
     hx_vision_destroy(v->pipe);
@@ -262,10 +268,11 @@ fail:
     return status;
 }
 
-int ctl_vision_begin(ctl_vision *v, char *msg, size_t msg_size)
+static int begin(ctl_vision *base, char *msg, size_t msg_size)
 {
+    worker *v = (worker *)base;
     if (pthread_mutex_init(&v->lock, NULL) != 0 || pthread_cond_init(&v->wake, NULL) != 0 ||
-        pthread_create(&v->thread, NULL, worker, v) != 0) {
+        pthread_create(&v->thread, NULL, work, v) != 0) {
         snprintf(msg, msg_size, "vision: cannot start the thread");
         return CTL_VISION_ECAMERA;
     }
@@ -284,8 +291,9 @@ int ctl_vision_begin(ctl_vision *v, char *msg, size_t msg_size)
     return 0;
 }
 
-bool ctl_vision_submit(ctl_vision *v, const ctl_vision_job *job)
+static bool submit(ctl_vision *base, const ctl_vision_job *job)
 {
+    worker *v = (worker *)base;
     if (v->in_flight || pthread_mutex_trylock(&v->lock) != 0)
         return false;
     v->job = *job;
@@ -297,8 +305,9 @@ bool ctl_vision_submit(ctl_vision *v, const ctl_vision_job *job)
     return true;
 }
 
-bool ctl_vision_poll(ctl_vision *v, ctl_vision_reply *out)
+static bool poll_reply(ctl_vision *base, ctl_vision_reply *out)
 {
+    worker *v = (worker *)base;
     if (!v->in_flight || pthread_mutex_trylock(&v->lock) != 0)
         return false;
     bool ready = v->reply_ready;
@@ -311,17 +320,17 @@ bool ctl_vision_poll(ctl_vision *v, ctl_vision_reply *out)
     return ready;
 }
 
-bool ctl_vision_busy(const ctl_vision *v) { return v->in_flight; }
+static bool busy(const ctl_vision *base) { return ((const worker *)base)->in_flight; }
 
-void ctl_vision_set_cycle(ctl_vision *v, uint64_t cycle)
+static void set_cycle(ctl_vision *base, uint64_t cycle)
 {
+    worker *v = (worker *)base;
     __atomic_store_n(&v->cycle, cycle, __ATOMIC_RELAXED);
 }
 
-int ctl_vision_stop(ctl_vision *v, char *msg, size_t msg_size)
+static int stop(ctl_vision *base, char *msg, size_t msg_size)
 {
-    if (v == NULL)
-        return 0;
+    worker *v = (worker *)base;
     if (v->thread_started) {
         pthread_mutex_lock(&v->lock);
         v->stop = true;
@@ -345,3 +354,22 @@ int ctl_vision_stop(ctl_vision *v, char *msg, size_t msg_size)
     free(v);
     return status;
 }
+
+static const ctl_vision_ops worker_ops = {
+    .begin = begin,
+    .submit = submit,
+    .poll = poll_reply,
+    .set_cycle = set_cycle,
+    .busy = busy,
+    .stop = stop,
+};
+
+/* Not static: the one symbol the plugin exports (vision_plugin.map). */
+extern const ctl_vision_plugin ctl_vision_entry;
+const ctl_vision_plugin ctl_vision_entry = {
+    .abi = CTL_VISION_ABI,
+    .config_size = sizeof(ctl_config),
+    .reply_size = sizeof(ctl_vision_reply),
+    .ops_size = sizeof(ctl_vision_ops),
+    .start = start,
+};

@@ -25,6 +25,12 @@
 #    unknown mode, a line that is not key = value, an unreachable target)
 #    are exit 2 with FILE:LINE:; an unreachable --target is exit 2 naming
 #    the arm.
+# 6. The vision plugin: hexa-ctl itself needs no vision library and the
+#    plugin exports its entry only; a copy of hexa-ctl alone in a folder
+#    runs PID-only to the bus (the plugin is not loaded), and a hybrid run is
+#    exit 2 naming the plugin's path (missing, not a plugin, another build's
+#    interface) before any output is touched; a symlink to hexa-ctl finds
+#    the plugin beside the real file.
 # Last line "ctl-args: N passed, M failed"; status 1 on any failure.
 set -uo pipefail
 cd "$(dirname "$0")/../.."
@@ -143,6 +149,7 @@ check "--help: exit 0" test $rc -eq 0
 says "--help" "usage: hexa-ctl"
 says "--help" ".FILE.part-XXXXXX"
 says "--help" "4 a log or the video could not be written"
+says "--help" "hexa-ctl-vision.so beside this program's file"
 
 # ---- 5. the shipped file, bad lines -------------------------------------------
 run 3 "apps/hexa-ctl.ini reaches the bus" -c apps/hexa-ctl.ini -i $IF
@@ -165,4 +172,27 @@ bad_line not-key-value 2 '[pid]\nkp 2\n'
 bad_line unreachable-target 3 '[trajectory]\nmode = p2p\ntarget = 0,0,400,0,0,0\n'
 run 2 "unreachable --target" --target 200,0,200,0,0,0 -i $IF
 check "unreachable --target: names the arm" grep -qE 'unreachable: arm [1-6]' <<<"$out"
+# ---- 6. the vision plugin -------------------------------------------------------
+needed=$(readelf -d "$CTL" | sed -n 's/.*(NEEDED).*\[\(.*\)\]/\1/p' | tr '\n' ' ')
+check "hexa-ctl needs no vision library (NEEDED: $needed)" \
+    test -n "$needed" -a -z "$(grep -oE 'opencv|apriltag|box2d|stdc\+\+' <<<"$needed")"
+exports=$(nm -D --defined-only "$B/apps/hexa-ctl-vision.so" | awk '{print $3}' | tr '\n' ' ')
+check "the plugin exports its entry only ($exports)" test "$exports" = "ctl_vision_entry "
+A=$TMP/alone; mkdir "$A"; cp "$CTL" "$A/hexa-ctl"
+CTL=$A/hexa-ctl run 3 "hexa-ctl alone, PID-only: reaches the bus" -i $IF --log "$D/run.csv"
+says "hexa-ctl alone, PID-only" "$IF"
+CTL=$A/hexa-ctl run 2 "hexa-ctl alone, hybrid" -c "$NOCAM" --control hybrid-rigid -i $IF --log "$D/run.csv"
+says "hexa-ctl alone, hybrid" "hybrid control needs the vision plugin: $A/hexa-ctl-vision.so: cannot open shared object file"
+check "hexa-ctl alone, hybrid: run.csv as it was" same "$D/run.csv" precious
+printf 'int hexa_ctl_vision_entry;\n' | ${CC:-cc} -shared -fPIC -x c - -o "$A/hexa-ctl-vision.so"
+CTL=$A/hexa-ctl run 2 "not a plugin" -c "$NOCAM" --control hybrid-bfo -i $IF
+says "not a plugin" "$A/hexa-ctl-vision.so is not hexa-ctl's vision plugin: no ctl_vision_entry"
+printf 'const struct { unsigned abi, config, reply, ops; void *start; } ctl_vision_entry = {99, 1, 2, 3, 0};\n' |
+    ${CC:-cc} -shared -fPIC -x c - -o "$A/hexa-ctl-vision.so"
+CTL=$A/hexa-ctl run 2 "another build's plugin" -c "$NOCAM" --control hybrid-bfo -i $IF
+says "another build's plugin" "$A/hexa-ctl-vision.so was built for another hexa-ctl (interface 99, config 1 B, reply 2 B, ops 3 B"
+L=$TMP/link; mkdir "$L"; ln -s "$(readlink -f "$CTL")" "$L/hexa-ctl"
+CTL=$L/hexa-ctl run 3 "a symlink to hexa-ctl, hybrid: the plugin loads, no camera" -c "$NOCAM" \
+    --control hybrid-rigid -i $IF
+says "a symlink to hexa-ctl" "no vision, every target PID-only"
 summary ctl-args

@@ -12,8 +12,7 @@
 # figures of such runs describe the guest, not the controller.
 #
 # (1. The configuration checks, which need no bus, are ctl_args_check.sh's,
-#    on the host: each start of hexa-ctl, linked to OpenCV, takes seconds of
-#    emulated time in the guest.)
+#    on the host.)
 # 2. Point to point: exit 0; the candump trace of the run decodes with the DBC
 #    and its PDOs are the positions and torques the CSV logged
 #    (trace_vs_log.py); from the CSV, at the end of the settle time every
