@@ -365,7 +365,6 @@ static const ctl_vision_ops worker_ops = {
 };
 
 /* Not static: the one symbol the plugin exports (vision_plugin.map). */
-extern const ctl_vision_plugin ctl_vision_entry;
 const ctl_vision_plugin ctl_vision_entry = {
     .abi = CTL_VISION_ABI,
     .config_size = sizeof(ctl_config),

@@ -98,7 +98,7 @@ if start_sim; then
     grep -q '^trace: ' <<<"$res" || fail "trace_vs_log printed no summary: $res"
     grep -E 'FAULT|timing|exit' "$TMP/p2p.err"
     if [ $rc -eq 0 ]; then pass "p2p run: exit 0"; else fail "p2p run: exit $rc: $(tail -n1 "$TMP/p2p.err")"; fi
-    res=$(python3 - "$TMP/p2p.csv" "$TOL_DEG" 2>&1 <<'PY'
+    res=$("$PY" - "$TMP/p2p.csv" "$TOL_DEG" 2>&1 <<'PY'
 import csv, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
 tol = float(sys.argv[2])
@@ -146,7 +146,7 @@ run_fault() {
 
 # ---- 3. simulator killed -----------------------------------------------------
 run_fault kill "$CFG_KILL" --die-after-ms 1000
-lat=$(python3 - "$TMP/kill.csv" "$TMP/kill.err" <<'PY'
+lat=$("$PY" - "$TMP/kill.csv" "$TMP/kill.err" <<'PY'
 import csv, re, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
 alive = [float(r["t_s"]) for r in rows if int(r["tpdos"]) > 0]
@@ -155,7 +155,7 @@ print(f"{(float(m[-1]) - alive[-1]) * 1000:.1f}" if m and alive else "none")
 PY
 )
 if [ $rc -eq 1 ] && grep -q 'quick stop on every drive' "$TMP/kill.err" && [ "$lat" != none ] &&
-   python3 -c "import sys; sys.exit(0 if float('$lat') <= 300 else 1)"; then
+   (( ${lat/./} <= 3000 )); then  # tenths of a ms: lat has one decimal
     pass "simulator killed: quick stop, exit 1, $lat ms from the last TPDOs to the exit (<= 300 ms = 3 shipped heartbeat periods)"
 else
     fail "simulator killed: exit $rc, latency $lat ms: $(grep FAULT "$TMP/kill.err" | head -1)"

@@ -60,11 +60,12 @@ eds_has() { [[ " $EDS_SECTIONS " == *" $1 "* ]]; }
 # EDS numbers are decimal or 0x hex; bash arithmetic reads both.
 num() { echo $(($1)); }
 
-# run ARGS...: hx-co on the interface; sets OUT, ERR, RC.
+# run ARGS...: hx-co on the interface; sets OUT, ERR, RC.  $(<FILE), not
+# $(cat FILE): a process started in the emulated guest costs ~0.25 s.
 run() {
     "$HXCO" -i "$IF" "$@" >"$TMP/out" 2>"$TMP/err"
     RC=$?
-    OUT=$(cat "$TMP/out") ERR=$(cat "$TMP/err")
+    OUT=$(<"$TMP/out") ERR=$(<"$TMP/err")
 }
 has() { [[ $1 == *"$2"* ]]; }
 expect() { # NAME WANT_RC [WANT_OUT]
@@ -164,7 +165,7 @@ run write 5 0x2000 0 hex 0a1
 expect "odd hex digits" 2
 run nmt 5 go
 expect "nmt go" 2
-"$HXCO" -i hxnope0 read 5 0x1000 0 u32 >"$TMP/out" 2>"$TMP/err"; RC=$? ERR=$(cat "$TMP/err") OUT=
+"$HXCO" -i hxnope0 read 5 0x1000 0 u32 >"$TMP/out" 2>"$TMP/err"; RC=$? ERR=$(<"$TMP/err") OUT=
 expect "missing interface" 5
 check "missing interface: message" has "$ERR" "hxnope0: no such CAN interface"
 
@@ -247,6 +248,8 @@ node = int(sys.argv[2])
 s = socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW)
 s.bind((sys.argv[1],))
 s.settimeout(20)   # bounds a failure only
+# ~9400 segments: the two answers made once (Python is slow in the guest)
+segment = [F.pack(0x580 + node, 8, bytes([toggle]) + bytes(7)) for toggle in (0x00, 0x10)]
 print("ready", flush=True)
 while True:
     cob, _, d = F.unpack(s.recv(16))
@@ -255,7 +258,7 @@ while True:
     if d[0] >> 5 == 2:    # initiate upload: segmented, no size indicated
         s.send(F.pack(0x580 + node, 8, bytes([0x40]) + d[1:4] + bytes(4)))
     elif d[0] >> 5 == 3:  # upload segment: 7 bytes, never the last
-        s.send(F.pack(0x580 + node, 8, bytes([d[0] & 0x10]) + bytes(7)))
+        s.send(segment[d[0] >> 4 & 1])
     elif d[0] >> 5 == 4:  # abort
         print("abort 0x%08x" % struct.unpack("<I", d[4:8]), flush=True)
         break

@@ -34,6 +34,10 @@ IFACE=${2:-${VCAN_IFACE:-vcan0}}
 CALIB_DIR=${CALIB_DIR:?CALIB_DIR must name a tools/demo-calib output folder}
 SIM=$B/sim/hexa-sim
 CTL=$B/apps/hexa-ctl
+# The venv's interpreter, though only the standard library is used: the
+# python3 on PATH may be a wrapper (pyenv's shim takes ~10 s a start in the
+# emulated guest).
+PY=${HX_VENV:-build/venv}/bin/python3
 TARGET=0,0,250,0,3,0
 POS_TOL_MM=0.15
 ANG_TOL_DEG=0.1
@@ -43,6 +47,7 @@ TMP=$(mktemp -d)
 SIM_PID=
 cleanup() { [ -n "$SIM_PID" ] && kill "$SIM_PID" 2>/dev/null; rm -rf "$TMP"; }
 trap cleanup EXIT
+need hybrid "$SIM" "$CTL" "$PY"
 
 for f in "$CALIB_DIR/calib.yaml" "$CALIB_DIR/vision.ini"; do
     [ -r "$f" ] || { fail "no $f (run tools/demo-calib --out CALIB_DIR)"; summary hybrid; exit 1; }
@@ -86,7 +91,7 @@ run() {
 # final NAME: "POS_MM ANG_DEG" of the true plate against the target at the
 # last run cycle, and the worst |x_c - truth| of the measurements
 final() {
-    python3 - "$TMP/$1.csv" "$TMP/$1.truth.csv" "$TMP/$1.vision.csv" <<'PY'
+    "$PY" - "$TMP/$1.csv" "$TMP/$1.truth.csv" "$TMP/$1.vision.csv" <<'PY'
 import csv, math, sys
 ctl = [r for r in csv.DictReader(open(sys.argv[1])) if r["phase"] == "run"]
 truth = {int(r["sync"]): r for r in csv.DictReader(open(sys.argv[2]))}

@@ -28,7 +28,13 @@ if [ "${1:-}" = --inner ]; then
     # Runs where the vcan is: on the host or in the guest.
     iface=${VCAN_IFACE:-vcan0}
     echo "inner: via ${WITH_VCAN:-?} on $iface, kernel $(uname -r)"
-    exec python3 - "$iface" <<'PY'
+    # The venv's interpreter when there is one: the python3 on PATH may be a
+    # wrapper (pyenv's shim takes ~10 s a start in the emulated guest).
+    venv=${HX_VENV:-build/venv}
+    [[ $venv == /* ]] || venv=$repo/$venv
+    py=$venv/bin/python3
+    [ -x "$py" ] || py=python3
+    exec "$py" - "$iface" <<'PY'
 import os, select, shutil, socket, struct, subprocess, sys
 
 iface = sys.argv[1]

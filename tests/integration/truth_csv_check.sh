@@ -30,6 +30,10 @@ cd "$(dirname "$0")/../.."
 B=${1:?usage: tests/integration/truth_csv_check.sh BUILD_DIR [IFACE]}
 IFACE=${2:-${VCAN_IFACE:-vcan0}}
 SIM=$B/sim/hexa-sim
+# The venv's interpreter, though only the standard library is used: the
+# python3 on PATH may be a wrapper (pyenv's shim takes ~10 s a start in the
+# emulated guest).
+PY=${HX_VENV:-build/venv}/bin/python3
 SYNCS=60
 . tests/support/check.sh
 . tests/support/candump.sh
@@ -38,7 +42,7 @@ SIM_PID=
 cleanup() { [ -n "$SIM_PID" ] && kill "$SIM_PID" 2>/dev/null; candump_stop; rm -rf "$TMP"; }
 trap cleanup EXIT
 
-need truth-csv "$SIM" candump cansend cangen python3
+need truth-csv "$SIM" candump cansend cangen "$PY"
 
 # ---- 1. usage -----------------------------------------------------------------
 out=$("$SIM" --help 2>&1); rc=$?
@@ -72,7 +76,7 @@ run() {
         test $src -eq 0 -a -s "$csv" -a ! -e "$csv.part"
 }
 
-# ---- 2. and 3.: run both, then compare (one python3: it starts slowly in the guest)
+# ---- 2. and 3.: run both, then compare (one Python: it starts slowly in the guest)
 cat >"$TMP/cmp.py" <<'PY'
 import csv, sys
 CPR, BACKLASH_DEG, STEP_S = 163840, 0.25, 0.002
@@ -145,7 +149,7 @@ runs=()
 run lockstep "$TMP/lock.csv" && runs+=("$TMP/lock.csv" lockstep)
 run realtime "$TMP/rt.csv" && runs+=("$TMP/rt.csv" realtime)
 if [ ${#runs[@]} -gt 0 ]; then
-    out=$(python3 "$TMP/cmp.py" "$SYNCS" "${runs[@]}" 2>&1)
+    out=$("$PY" "$TMP/cmp.py" "$SYNCS" "${runs[@]}" 2>&1)
     printf '%s\n' "$out"
     passed=$((passed + $(grep -c '^PASS' <<<"$out"))); failed=$((failed + $(grep -c '^FAIL' <<<"$out")))
     grep -q '^FAIL\|^PASS' <<<"$out" && ! grep -q Traceback <<<"$out" || fail "comparison: $out"

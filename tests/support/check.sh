@@ -51,7 +51,10 @@ need() {
     for p in "$@"; do
         if [[ $p == */* ]]; then
             [ -x "$p" ] && continue
-            fail "no $p: make programs first"
+            case $p in
+                */bin/python3) fail "no $p: run tools/setup-deps --python" ;;
+                *) fail "no $p: make programs first" ;;
+            esac
         else
             command -v "$p" >/dev/null && continue
             fail "$p is not on PATH"
