@@ -133,7 +133,7 @@ def connect(iface, cob_ids, lag=None):
     taking every frame (its own SYNCs too) into the default 212 kB, it fell
     5 s behind and lost SDO answers that were on the bus (candump shows
     them).  Filtered and buffered, falling behind is only a delay, which
-    WAIT_S bounds."""
+    WAIT_S bounds.  Every section opens its peer so, lockstep ones too."""
     net = canopen.Network()
     net.connect(interface="socketcan", channel=iface,
                 can_filters=[{"can_id": c, "can_mask": 0x7FF} for c in cob_ids])
@@ -420,8 +420,7 @@ def config_checks(a):
     with open(cfg, "w") as fh:
         fh.write("[dynamics]\ngear_ratio = 50\n")
     csv = os.path.join(d, "t.csv")
-    net = canopen.Network()
-    net.connect(interface="socketcan", channel=a.iface)
+    net = connect(a.iface, [0x581])
     sim = Sim(a.sim, a.iface, "--mode", "lockstep", "--no-truth", "-c", cfg, "--truth-csv", csv)
     try:
         if not check(sim.ready is not None and "lockstep" in sim.ready,
@@ -447,9 +446,8 @@ def config_checks(a):
 def lockstep_trace(a, seed, syncs=120):
     """Six drives in CST, a fixed torque sequence by RPDO before each SYNC;
     returns the TPDO1 payloads of every SYNC, or None."""
-    net = canopen.Network()
-    net.connect(interface="socketcan", channel=a.iface)
     ids = list(range(1, 7))
+    net = connect(a.iface, [0x180 + i for i in ids] + [0x580 + i for i in ids])
     fr = Frames(net, [0x180 + i for i in ids])
     sim = Sim(a.sim, a.iface, "--mode", "lockstep", "--steps-per-sync", "4", "--step-us",
               "500", "--seed", str(seed), "--no-truth")
