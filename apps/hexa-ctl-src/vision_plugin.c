@@ -13,10 +13,10 @@
 static int plugin_path(char *path, size_t size, char *msg, size_t msg_size)
 {
     char exe[PATH_MAX];
-    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
-    if (n < 0) {
+    ssize_t n = readlink("/proc/self/exe", exe, sizeof exe);
+    if (n < 0 || (size_t)n >= sizeof exe) {
         snprintf(msg, msg_size, "vision: cannot find the program's own file (/proc/self/exe: %s)",
-                 strerror(errno));
+                 n < 0 ? strerror(errno) : "path too long");
         return -1;
     }
     exe[n] = '\0';
