@@ -40,7 +40,6 @@ B=${1:?usage: tests/integration/ctl_check.sh BUILD_DIR [IFACE]}
 IFACE=${2:-${VCAN_IFACE:-vcan0}}
 SIM=$B/sim/hexa-sim
 CTL=$B/apps/hexa-ctl
-PY=${HX_VENV:-build/venv}/bin/python3
 TOL_DEG=0.1
 . tests/support/candump.sh
 . tests/support/check.sh

@@ -34,10 +34,6 @@ IFACE=${2:-${VCAN_IFACE:-vcan0}}
 CALIB_DIR=${CALIB_DIR:?CALIB_DIR must name a tools/demo-calib output folder}
 SIM=$B/sim/hexa-sim
 CTL=$B/apps/hexa-ctl
-# The venv's interpreter, though only the standard library is used: the
-# python3 on PATH may be a wrapper (pyenv's shim takes ~10 s a start in the
-# emulated guest).
-PY=${HX_VENV:-build/venv}/bin/python3
 TARGET=0,0,250,0,3,0
 POS_TOL_MM=0.15
 ANG_TOL_DEG=0.1

@@ -30,10 +30,6 @@ cd "$(dirname "$0")/../.."
 B=${1:?usage: tests/integration/truth_csv_check.sh BUILD_DIR [IFACE]}
 IFACE=${2:-${VCAN_IFACE:-vcan0}}
 SIM=$B/sim/hexa-sim
-# The venv's interpreter, though only the standard library is used: the
-# python3 on PATH may be a wrapper (pyenv's shim takes ~10 s a start in the
-# emulated guest).
-PY=${HX_VENV:-build/venv}/bin/python3
 SYNCS=60
 . tests/support/check.sh
 . tests/support/candump.sh

@@ -15,6 +15,12 @@
 #   need LABEL PROG...      each PROG is an executable path (with a /) or a
 #                           command on PATH; the first missing one fails, and
 #                           the script ends with LABEL's summary and status 1
+#   $PY                     the Python of the checks: the venv's (tools/setup-deps
+#                           --python), also where only the standard library is
+#                           used, since the python3 on PATH may be a wrapper
+#                           (pyenv's shim takes ~10 s a start in the emulated
+#                           guest; the venv's, ~2 s)
+PY=${HX_VENV:-build/venv}/bin/python3
 passed=0 failed=0
 pass() { passed=$((passed + 1)); echo "PASS $*"; }
 fail() { failed=$((failed + 1)); echo "FAIL $*"; }
