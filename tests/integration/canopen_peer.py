@@ -108,7 +108,12 @@ def main():
 
     network = canopen.Network()
     peers = [Peer(network, n, args.eds) for n in args.nodes]
-    network.connect(interface="socketcan", channel=args.iface)
+    # Only what the nodes subscribed to (NMT, their SDO requests, LSS) reaches
+    # this process: in an emulated guest it reads a few hundred frames a
+    # second, and the rest of the bus (a 64 KiB transfer with another node, a
+    # scan's 127 requests and aborts) would queue ahead of its own requests.
+    network.connect(interface="socketcan", channel=args.iface,
+                    can_filters=[{"can_id": c, "can_mask": 0x7FF} for c in sorted(network.subscribers)])
     try:
         for p in peers:  # power-on: boot-up, then pre-operational
             p.reset(NMT_RESET_NODE)

@@ -279,14 +279,16 @@ exec {BIG_FD}<&-
 wait "$BIG_PID"
 
 # Scan, watched by the monitor: all requests must be out before the first
-# timeout abort, which is what makes a full scan take one timeout.
+# timeout abort, which is what makes a full scan take one timeout.  The
+# scans wait 1 s instead of their default 100 ms: the peer is Python in an
+# emulated guest, which on a loaded host has answered later than that.
 check "monitor ready (scan)" mon_start -m
-run -m scan
+run -t 1000 -m scan
 dt_hex=$(printf '0x%08x' "$(eds 1000 DefaultValue)")
 check "the EDS's device type is profile 402" [ $((dt_hex & 0xFFFF)) -eq 402 ]
 expect "scan finds exactly node 5" 0 "5 $dt_hex 402"
-run scan 1-10
-check "scan, plain" has "$OUT" "node   5: device type $dt_hex, CiA 402 drive"
+run -t 1000 scan 1-10
+check "scan, plain: $ERR" has "$OUT" "node   5: device type $dt_hex, CiA 402 drive"
 mon_stop
 # Monitor lines with -m: TIME_NS COB-ID DLC DATA KIND NODE<tab>details.
 read -r n_req req127 first_abort <<<"$(awk '
