@@ -447,8 +447,9 @@ def lockstep_trace(a, seed, syncs=120):
     """Six drives in CST, a fixed torque sequence by RPDO before each SYNC;
     returns the TPDO1 payloads of every SYNC, or None."""
     ids = list(range(1, 7))
-    net = connect(a.iface, [0x180 + i for i in ids] + [0x580 + i for i in ids])
-    fr = Frames(net, [0x180 + i for i in ids])
+    tpdos = [0x180 + i for i in ids]
+    net = connect(a.iface, tpdos + [0x580 + i for i in ids])
+    fr = Frames(net, tpdos)
     sim = Sim(a.sim, a.iface, "--mode", "lockstep", "--steps-per-sync", "4", "--step-us",
               "500", "--seed", str(seed), "--no-truth")
     trace = []
