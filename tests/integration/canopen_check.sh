@@ -16,27 +16,12 @@ set -uo pipefail
 cd "$(dirname "$0")/../.."
 B=${1:?usage: tests/integration/canopen_check.sh BUILD_DIR [IFACE]}
 IFACE=${2:-vcan0}
-PY=${HX_VENV:-build/venv}/bin/python3
+. tests/support/check.sh
 EDS=sim/hexavis-drive.eds
 NODE=5 OTHER=6 UNSERVED=9
-passed=0 failed=0
+finish() { summary canopen_check; exit; }
 
-add_counts() {   # add_counts OUTPUT: sums its last "NAME: N passed, M failed"
-    local p f
-    read -r p f <<<"$(sed -n 's/^[A-Za-z0-9_-]*: \([0-9]*\) passed, \([0-9]*\) failed.*/\1 \2/p' <<<"$1" | tail -n1)"
-    if [ -z "${p:-}" ]; then p=0 f=1; fi
-    passed=$((passed + p)); failed=$((failed + f))
-}
-finish() {
-    echo "canopen_check: $passed passed, $failed failed"
-    [ "$failed" -eq 0 ]
-    exit
-}
-
-if [ ! -x "$PY" ]; then
-    echo "FAIL no $PY: run tools/setup-deps --python"
-    failed=$((failed + 1)); finish
-fi
+need canopen_check "$PY" "$B/tests/integration/co_master_check"
 
 # 1. The EDS: configparser gives the expectations (one per line), canopen
 #    must read the same.
@@ -99,12 +84,13 @@ for e in expect:
 print(f"eds: {passed} passed, {failed} failed")
 EOF
 )
+eds_rc=$?
 printf '%s\n' "$eds_out" | grep -v '^EXPECT '
-add_counts "$eds_out"
+absorb "the EDS reading" "$eds_rc" "$eds_out"
 mapfile -t expects <<<"$(sed -n "s/^EXPECT //p" <<<"$eds_out")"
 if [ "${#expects[@]}" -ne 7 ]; then
-    echo "FAIL the EDS gave ${#expects[@]} of 7 expected values"
-    failed=$((failed + 1)); finish
+    fail "the EDS gave ${#expects[@]} of 7 expected values"
+    finish
 fi
 
 # 2. The peer, then the master against it.
@@ -122,29 +108,25 @@ while read -r -t 240 -u "${PEER[0]}" line; do
     case $line in "canopen_peer: ready"*) ready=$line; break ;; esac
 done
 if [ -z "$ready" ]; then
-    echo "FAIL canopen_peer printed no readiness line; its log:"
+    fail "canopen_peer printed no readiness line; its log:"
     sed 's/^/    /' "$peer_log"
     kill "$peer_pid" 2>/dev/null; wait "$peer_pid" 2>/dev/null; peer_pid=
-    failed=$((failed + 1)); finish
+    finish
 fi
-echo "PASS $ready"
-passed=$((passed + 1))
+pass "$ready"
 
 master_out=$("$B/tests/integration/co_master_check" "$IFACE" "$NODE" "$OTHER" "$UNSERVED" "${expects[@]}" 2>&1)
 master_rc=$?
 printf '%s\n' "$master_out"
-add_counts "$master_out"
-[ "$master_rc" -eq 0 ] || [ "$failed" -gt 0 ] || failed=$((failed + 1))
+absorb co_master_check "$master_rc" "$master_out"
 
 kill -TERM "$peer_pid"
 wait "$peer_pid"; peer_rc=$?
 peer_pid=
 if [ "$peer_rc" -eq 0 ] && ! grep -q . "$peer_log"; then
-    echo "PASS canopen_peer stopped cleanly, nothing logged"
-    passed=$((passed + 1))
+    pass "canopen_peer stopped cleanly, nothing logged"
 else
-    echo "FAIL canopen_peer exited with $peer_rc; its log:"
+    fail "canopen_peer exited with $peer_rc; its log:"
     sed 's/^/    /' "$peer_log"
-    failed=$((failed + 1))
 fi
 finish

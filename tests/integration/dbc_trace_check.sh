@@ -30,13 +30,10 @@ while [ $# -gt 0 ]; do
         *) IFACE=$1; shift ;;
     esac
 done
-PY=${HX_VENV:-build/venv}/bin/python3
+. tests/support/check.sh
 DBC=tools/can/hexavis-drives.dbc
 COMMITTED=tests/integration/data/drives-trace.log
-passed=0 failed=0
-pass() { echo "PASS $*"; passed=$((passed + 1)); }
-fail() { echo "FAIL $*"; failed=$((failed + 1)); }
-finish() { echo "dbc: $passed passed, $failed failed"; [ "$failed" -eq 0 ]; exit; }
+finish() { summary dbc; exit; }
 
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/dbc_trace.XXXXXX")
 . tests/support/candump.sh
@@ -193,7 +190,7 @@ frames() { sed 's/^([0-9.]*) [^ ]* //' "$1"; }   # ID#DATA per line (no process 
 for tool in candump cansend canplayer; do
     command -v "$tool" >/dev/null || { fail "$tool not found (apt-get install can-utils)"; finish; }
 done
-[ -x "$PY" ] || { fail "no $PY: run tools/setup-deps --python"; finish; }
+need dbc "$PY"
 
 # 1. Record our lib's frames.
 if start_dump; then pass "candump is recording (marker seen)"; else fail "candump never showed a marker"; finish; fi

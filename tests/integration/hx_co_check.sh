@@ -20,20 +20,15 @@ cd "$(dirname "$0")/../.."
 B=${1:-build/release}
 IF=${VCAN_IFACE:-vcan0}
 HXCO=$B/tools/hx-co
-PY=${HX_VENV:-build/venv}/bin/python3
 EDS=sim/hexavis-drive.eds
 DBC=tools/can/hexavis-drives.dbc
 NODE=5
 WAIT_S=20 # bound on any single wait for an event
 
-passed=0 failed=0
+. tests/support/check.sh
+need hx-co "$PY" "$HXCO" cangen
 TMP=$(mktemp -d)
 PEER_PID= MON_PID=
-
-ok() { passed=$((passed + 1)); }
-bad() { failed=$((failed + 1)); printf 'FAIL %s\n' "$*"; }
-# check NAME COND...: COND is a command; its status decides.
-check() { local name=$1; shift; if "$@"; then ok; else bad "$name"; fi; }
 
 cleanup() {
     [ -n "$MON_PID" ] && kill "$MON_PID" 2>/dev/null
@@ -71,11 +66,11 @@ has() { [[ $1 == *"$2"* ]]; }
 expect() { # NAME WANT_RC [WANT_OUT]
     local name=$1 want_rc=$2
     if [ "$RC" -ne "$want_rc" ]; then
-        bad "$name: status $RC, expected $want_rc (stderr: $ERR)"
+        fail "$name: status $RC, expected $want_rc (stderr: $ERR)"
     elif [ $# -ge 3 ] && [ "$OUT" != "$3" ]; then
-        bad "$name: printed '$OUT', expected '$3'"
+        fail "$name: printed '$OUT', expected '$3'"
     else
-        ok
+        pass "$name"
     fi
 }
 
@@ -177,8 +172,8 @@ mkfifo "$TMP/peer.fifo"
 PEER_PID=$!
 exec {PEER_FD}<"$TMP/peer.fifo"
 if ! IFS= read -r -t 60 -u "$PEER_FD" line || [[ $line != "canopen_peer: ready"* ]]; then
-    bad "canopen_peer did not get ready: ${line:-} $(cat "$TMP/peer.log")"
-    echo "hx-co: $passed passed, $failed failed"
+    fail "canopen_peer did not get ready: ${line:-} $(cat "$TMP/peer.log")"
+    summary hx-co
     exit 1
 fi
 
@@ -273,7 +268,7 @@ if IFS= read -r -t 60 -u "$BIG_FD" line && [ "$line" = ready ]; then
     IFS= read -r -t "$WAIT_S" -u "$BIG_FD" line
     check "past 64 KiB: hx-co aborts with 0x05040005 (got '$line')" [ "$line" = "abort 0x05040005" ]
 else
-    bad "the stand-in SDO server at node 7 did not get ready: ${line:-}"
+    fail "the stand-in SDO server at node 7 did not get ready: ${line:-}"
 fi
 exec {BIG_FD}<&-
 wait "$BIG_PID"
@@ -431,5 +426,4 @@ mon_stop TERM
 kill "${FLOOD_PIDS[@]}" && wait "${FLOOD_PIDS[@]}"
 check "monitor, busy bus: it showed the flood" grep -q -m1 'other .*0x12[45] \[8\]' "$TMP/busy.out"
 
-echo "hx-co: $passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+summary hx-co

@@ -19,28 +19,24 @@ cd "$(dirname "$0")/../.."
 B=${1:?usage: tests/integration/sim_check.sh BUILD_DIR [IFACE]}
 IFACE=${2:-${VCAN_IFACE:-vcan0}}
 SIM=$B/sim/hexa-sim
-PY=${HX_VENV:-build/venv}/bin/python3
-passed=0 failed=0
+. tests/support/check.sh
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
 
-ok() { passed=$((passed + 1)); echo "PASS $*"; }
-bad() { failed=$((failed + 1)); echo "FAIL $*"; }
-
 out=$("$SIM" --help 2>&1); rc=$?
 if [ $rc -eq 0 ] && grep -q '^Usage: hexa-sim' <<<"$out" && grep -q -- '--steps-per-sync' <<<"$out"; then
-    ok "--help"
+    pass "--help"
 else
-    bad "--help (status $rc)"
+    fail "--help (status $rc)"
 fi
 
 # The shipped file parses; an unknown interface then fails at the bus (1),
 # not at the configuration (2).
 out=$("$SIM" -c sim/hexa-sim.ini -i hxnosuch0 2>&1); rc=$?
 if [ $rc -eq 1 ] && grep -q 'hxnosuch0' <<<"$out"; then
-    ok "sim/hexa-sim.ini accepted (then: $out)"
+    pass "sim/hexa-sim.ini accepted (then: $out)"
 else
-    bad "sim/hexa-sim.ini: status $rc: $out"
+    fail "sim/hexa-sim.ini: status $rc: $out"
 fi
 
 # bad_line NAME LINE TEXT: TEXT written to a file whose line LINE is wrong.
@@ -49,9 +45,9 @@ bad_line() {
     printf '%b' "$3" >"$f"
     out=$("$SIM" -c "$f" -i hxnosuch0 2>&1); rc=$?
     if [ $rc -eq 2 ] && grep -q "$f:$line: " <<<"$out"; then
-        ok "$name: status 2, '$out'"
+        pass "$name: status 2, '$out'"
     else
-        bad "$name: status $rc (want 2), '$out' (want $f:$line:)"
+        fail "$name: status $rc (want 2), '$out' (want $f:$line:)"
     fi
 }
 bad_line unknown-key 4 '; comment\n[sim]\nmode = lockstep\nmdoe = realtime\n'
@@ -62,9 +58,9 @@ bad_line bad-nodes 2 '[bus]\nnodes = 1,2,3,4,5,5\n'
 bad_line bad-fault-key 3 '[fault1]\nnode = 2\nwhen = 100\n'
 bad_line not-key-value 3 '[sim]\nseed = 1\nthis line has no equals sign\n'
 out=$("$SIM" -c "$TMP/missing.ini" 2>&1); rc=$?
-if [ $rc -eq 2 ] && grep -q "$TMP/missing.ini" <<<"$out"; then ok "missing file: status 2"; else bad "missing file: status $rc, '$out'"; fi
+if [ $rc -eq 2 ] && grep -q "$TMP/missing.ini" <<<"$out"; then pass "missing file: status 2"; else fail "missing file: status $rc, '$out'"; fi
 out=$("$SIM" --fault 9:emcy 2>&1); rc=$?
-if [ $rc -eq 2 ] && grep -q 'node 9' <<<"$out"; then ok "fault on an unknown node: status 2"; else bad "fault on node 9: status $rc, '$out'"; fi
+if [ $rc -eq 2 ] && grep -q 'node 9' <<<"$out"; then pass "fault on an unknown node: status 2"; else fail "fault on node 9: status $rc, '$out'"; fi
 
 # usage_err NAME WANT ARG...: the simulator with ARGs exits with status 2
 # before it opens the bus, saying WANT.
@@ -73,9 +69,9 @@ usage_err() {
     shift 2
     out=$("$SIM" -i hxnosuch0 "$@" 2>&1); rc=$?
     if [ $rc -eq 2 ] && grep -qF -- "$want" <<<"$out"; then
-        ok "$name: status 2, '$out'"
+        pass "$name: status 2, '$out'"
     else
-        bad "$name: status $rc (want 2), '$out' (want $want)"
+        fail "$name: status $rc (want 2), '$out' (want $want)"
     fi
 }
 usage_err unknown-short-in-cluster "unknown option '-x'" -xv
@@ -89,16 +85,8 @@ printf '[dynamics]\nmax_substep_s = 5e-7\n' >"$TMP/substep.ini"
 usage_err too-many-substeps "max_substep_s at $TMP/substep.ini:2" -c "$TMP/substep.ini" \
     --step-us 1000000
 
-if [ ! -x "$PY" ]; then
-    bad "no $PY: run tools/setup-deps --python"
-else
-    out=$("$PY" -u tests/integration/sim_check.py --sim "$SIM" --iface "$IFACE" 2>&1); rc=$?
-    printf '%s\n' "$out" | grep -v '^sim: '
-    read -r p f <<<"$(sed -n 's/^sim: \([0-9]*\) passed, \([0-9]*\) failed.*/\1 \2/p' <<<"$out" | tail -n1)"
-    if [ -z "${p:-}" ]; then p=0 f=1; echo "FAIL sim_check.py printed no summary (status $rc)"; fi
-    if [ $rc -ne 0 ] && [ "$f" -eq 0 ]; then f=1; fi
-    passed=$((passed + p)); failed=$((failed + f))
-fi
-
-echo "sim: $passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+need sim "$PY"
+out=$("$PY" -u tests/integration/sim_check.py --sim "$SIM" --iface "$IFACE" 2>&1); rc=$?
+printf '%s\n' "$out" | grep -v '^sim: '
+absorb sim_check.py "$rc" "$out"
+summary sim

@@ -9,6 +9,10 @@
 #                           fails instead of comparing as 0)
 #   tally NAME N OUTPUT     counts OUTPUT's PASS/FAIL lines; fails NAME
 #                           unless there are exactly N of them
+#   absorb NAME RC OUTPUT   adds the counts of OUTPUT's last "LABEL: N passed,
+#                           M failed" line, the summary of a sub-check NAME
+#                           that ended with status RC; no such line, or an RC
+#                           other than 0 with no failure counted, fails NAME
 #   summary LABEL           the last line "LABEL: N passed, M failed", which
 #                           tests/integration/run and make check read; status
 #                           1 on any failure
@@ -50,6 +54,16 @@ tally() {
     p=$(grep -c '^PASS' <<<"$3"); f=$(grep -c '^FAIL' <<<"$3")
     passed=$((passed + p)); failed=$((failed + f))
     [ $((p + f)) -eq "$2" ] || fail "$1: $((p + f)) verdicts, $2 expected: $(tail -n 3 <<<"$3")"
+}
+absorb() {
+    local p f
+    read -r p f <<<"$(sed -n 's/^[A-Za-z0-9_-]*: \([0-9]*\) passed, \([0-9]*\) failed.*/\1 \2/p' <<<"$3" | tail -n1)"
+    if [ -z "${p:-}" ]; then
+        fail "$1 printed no summary (status $2)"
+    elif [ "$2" -ne 0 ] && [ "$f" -eq 0 ]; then
+        fail "$1 ended with status $2 and no failure counted"
+    fi
+    passed=$((passed + ${p:-0})); failed=$((failed + ${f:-0}))
 }
 summary() { echo "$1: $passed passed, $failed failed"; [ "$failed" -eq 0 ]; }
 need() {
