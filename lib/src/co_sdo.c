@@ -238,7 +238,10 @@ static int on_upload_seg(hx_sdo_client *c, const hx_can_frame *f, hx_can_frame *
         return client_abort(c, HX_EPROTO, HX_SDO_ABORT_DATA_LONG, tx, tx_ready);
     if (c->offset + count > c->len)
         return client_abort(c, HX_ENOSPC, HX_SDO_ABORT_OUT_OF_MEMORY, tx, tx_ready);
-    memcpy(c->ul_buf + c->offset, &f->data[1], count);
+    /* A size query of an empty value ends on an empty segment with no
+     * buffer at all: memcpy must not see the NULL even for 0 bytes. */
+    if (count > 0)
+        memcpy(c->ul_buf + c->offset, &f->data[1], count);
     c->offset += count;
     r->size = c->offset;
     c->toggle ^= TOGGLE;

@@ -458,6 +458,28 @@ static void test_upload_size_query(void **state)
     assert_int_equal(result(&x).indicated_size, 300);
 }
 
+/* A size query of an empty value: the server can only say 0 bytes through
+ * a segmented answer (an expedited one carries 1 to 4), which then ends on
+ * an empty last segment (t = 0, n = 7, c: 0x0F) with no buffer behind it. */
+static void test_upload_size_query_empty(void **state)
+{
+    (void)state;
+    fix x;
+    fix_init(&x, 100);
+    assert_int_equal(hx_sdo_client_upload(&x.c, 0x2000, 0x00, NULL, 0), HX_OK);
+    EXPECT_TX(&x, 0x40, 0x00, 0x20, 0x00, 0, 0, 0, 0);
+    REPLY(&x, 0x41, 0x00, 0x20, 0x00, 0, 0, 0, 0);
+    EXPECT_TX(&x, 0x60, 0, 0, 0, 0, 0, 0, 0);
+    REPLY(&x, 0x0F, 0, 0, 0, 0, 0, 0, 0);
+    assert_int_equal(step(&x), HX_OK);
+    assert_false(x.ready);
+    hx_sdo_client_result r = result(&x);
+    assert_int_equal(r.status, HX_OK);
+    assert_int_equal(r.size, 0);
+    assert_true(r.size_indicated);
+    assert_int_equal(r.indicated_size, 0);
+}
+
 static void test_upload_expedited_too_big(void **state)
 {
     (void)state;
@@ -1095,6 +1117,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_upload_toggle_error_second_segment),
     cmocka_unit_test(test_upload_buffer_too_small),
     cmocka_unit_test(test_upload_size_query),
+    cmocka_unit_test(test_upload_size_query_empty),
     cmocka_unit_test(test_upload_expedited_too_big),
     cmocka_unit_test(test_upload_unindicated_overflow),
     cmocka_unit_test(test_upload_size_mismatch),
