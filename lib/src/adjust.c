@@ -5,6 +5,8 @@
 #include <math.h>
 #include <string.h>
 
+#include "check.h"
+
 typedef struct adjust_ctx {
     const hx_stereo_rig *rig;
     const hx_stereo_obs *obs;
@@ -200,13 +202,6 @@ hx_adjust_config hx_adjust_default_config(const hx_marker_layout *layout)
     return c;
 }
 
-static int check_nonneg(float v)
-{
-    if (!isfinite(v))
-        return HX_ENONFINITE;
-    return v >= 0.0f ? HX_OK : HX_EINVAL;
-}
-
 /* Validates cfg and derives the optimizer's settings from it. */
 static int bfo_config_of(const hx_adjust_config *cfg, hx_bfo_config *out)
 {
@@ -220,14 +215,10 @@ static int bfo_config_of(const hx_adjust_config *cfg, hx_bfo_config *out)
     if (!(cfg->lower_u_px < cfg->upper_u_px) || !(cfg->lower_v_px < cfg->upper_v_px))
         return HX_EINVAL;
     int rc;
-    if ((rc = check_nonneg(cfg->accept_dist_mm)) != HX_OK ||
-        (rc = check_nonneg(cfg->accept_plane_mm)) != HX_OK ||
-        (rc = check_nonneg(cfg->cost.w_plane_per_mm)) != HX_OK)
+    if ((rc = hx_check_nonneg(cfg->accept_dist_mm)) != HX_OK ||
+        (rc = hx_check_nonneg(cfg->accept_plane_mm)) != HX_OK ||
+        (rc = hx_markers_check_cost_config(&cfg->cost)) != HX_OK)
         return rc;
-    for (int j = 0; j < 3; j++)
-        if ((rc = check_nonneg(cfg->cost.ref_dist_mm[j])) != HX_OK ||
-            (rc = check_nonneg(cfg->cost.w_dist_per_mm[j])) != HX_OK)
-            return rc;
     *out = cfg->bfo;
     out->dim = HX_ADJUST_DIM;
     for (int j = 0; j < HX_MARKER_COUNT; j++) {

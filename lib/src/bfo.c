@@ -6,6 +6,8 @@
 #include <math.h>
 #include <string.h>
 
+#include "check.h"
+
 /*
  * Speed.  Nearly all the time of a run goes into the swarm term Jcc, which
  * a direct evaluation makes O(S M) plus 2 S expf per cost evaluation, and
@@ -505,13 +507,6 @@ static void eliminate_disperse(bfo_state *st)
     }
 }
 
-static int check_coef(float v)
-{
-    if (!isfinite(v))
-        return HX_ENONFINITE;
-    return v >= 0.0f ? HX_OK : HX_EINVAL;
-}
-
 int hx_bfo_check_config(const hx_bfo_config *cfg)
 {
     if (cfg == NULL)
@@ -539,18 +534,26 @@ int hx_bfo_check_config(const hx_bfo_config *cfg)
         return HX_ENONFINITE;
     if (!(cfg->p_elim_disp >= 0.0f && cfg->p_elim_disp <= 1.0f))
         return HX_EINVAL;
-    if ((rc = check_coef(cfg->d_attract)) != HX_OK ||
-        (rc = check_coef(cfg->w_attract)) != HX_OK ||
-        (rc = check_coef(cfg->h_repellant)) != HX_OK ||
-        (rc = check_coef(cfg->w_repellant)) != HX_OK)
+    if ((rc = hx_check_nonneg(cfg->d_attract)) != HX_OK ||
+        (rc = hx_check_nonneg(cfg->w_attract)) != HX_OK ||
+        (rc = hx_check_nonneg(cfg->h_repellant)) != HX_OK ||
+        (rc = hx_check_nonneg(cfg->w_repellant)) != HX_OK)
         return rc;
+    float diag2 = 0.0f;
     for (int m = 0; m < cfg->dim; m++) {
         if (!isfinite(cfg->step[m]) || !isfinite(cfg->lower[m]) ||
             !isfinite(cfg->upper[m]))
             return HX_ENONFINITE;
         if (!(cfg->step[m] > 0.0f) || !(cfg->lower[m] < cfg->upper[m]))
             return HX_EINVAL;
+        float span = cfg->upper[m] - cfg->lower[m];
+        diag2 += span * span;
     }
+    /* Random points are drawn across the spans and the swarm term works on
+     * squared distances along a swim line (a + q (2b + q |s|²), each part
+     * up to about twice the squared diagonal): all must stay finite. */
+    if (!isfinite(4.0f * diag2))
+        return HX_EINVAL;
     return HX_OK;
 }
 

@@ -34,6 +34,8 @@ int hx_can_bus_load(const hx_can_stream *streams, size_t n, uint32_t bitrate_bps
             return HX_EINVAL;
         total += (float)hx_can_frame_worst_bits(s->dlc, s->extended) * (float)s->count * s->rate_hz;
     }
+    if (!isfinite(total))
+        return HX_ENONFINITE;
     if (bits_per_s != NULL)
         *bits_per_s = total;
     *load = total / (float)bitrate_bps;

@@ -4,6 +4,7 @@
 
 #include <float.h>
 #include <math.h>
+#include <stdbool.h>
 #include <stddef.h>
 
 /* Sweeps of cyclic Jacobi: convergence is quadratic, so a 12 x 12 matrix is
@@ -72,19 +73,25 @@ int hx_linalg_cholesky_solve(const float *l, const float *b, float *x, size_t n)
 {
     if (l == NULL || b == NULL || x == NULL || n == 0)
         return HX_EINVAL;
+    for (size_t i = 0; i < n; i++)
+        if (!isfinite(b[i]))
+            return HX_ENONFINITE;
     for (size_t i = 0; i < n; i++) {
         float s = b[i];
         for (size_t k = 0; k < i; k++)
             s -= l[i * n + k] * x[k];
         x[i] = s / l[i * n + i];
     }
+    bool finite = true;
     for (size_t i = n; i-- > 0;) {
         float s = x[i];
         for (size_t k = i + 1; k < n; k++)
             s -= l[k * n + i] * x[k];
         x[i] = s / l[i * n + i];
+        finite = finite && isfinite(x[i]);
     }
-    return HX_OK;
+    /* An ill-conditioned factor can take a finite b beyond FLT_MAX. */
+    return finite ? HX_OK : HX_ENONFINITE;
 }
 
 int hx_linalg_spd_solve(float *a, const float *b, float *x, size_t n)
@@ -313,8 +320,10 @@ hx_vec3 hx_linalg_mat3_to_rotvec(const hx_mat3 *R)
 {
     const float (*m)[3] = R->m;
     /* v = sin(th) * axis, from the antisymmetric part. */
-    hx_vec3 v = hx_vec3_make(0.5f * (m[2][1] - m[1][2]), 0.5f * (m[0][2] - m[2][0]),
-                             0.5f * (m[1][0] - m[0][1]));
+    /* Halves first: the same values (halving is exact but for subnormals),
+     * and no overflow for a finite matrix that is no rotation. */
+    hx_vec3 v = hx_vec3_make(0.5f * m[2][1] - 0.5f * m[1][2], 0.5f * m[0][2] - 0.5f * m[2][0],
+                             0.5f * m[1][0] - 0.5f * m[0][1]);
     float c = 0.5f * (m[0][0] + m[1][1] + m[2][2] - 1.0f);
     c = fminf(1.0f, fmaxf(-1.0f, c));
     float s = hx_vec3_norm(v);
@@ -337,7 +346,7 @@ hx_vec3 hx_linalg_mat3_to_rotvec(const hx_mat3 *R)
         i = 2;
     float col[3];
     for (int r = 0; r < 3; r++)
-        col[r] = 0.5f * (m[r][i] + m[i][r]) - (r == i ? c : 0.0f);
+        col[r] = (0.5f * m[r][i] + 0.5f * m[i][r]) - (r == i ? c : 0.0f);
     hx_vec3 a = hx_vec3_make(col[0], col[1], col[2]);
     float na = hx_vec3_norm(a);
     if (!(na > 0.0f))

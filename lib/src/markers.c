@@ -5,6 +5,8 @@
 #include <math.h>
 #include <stddef.h>
 
+#include "check.h"
+
 hx_marker_layout hx_marker_default_layout(void)
 {
     const float r = 40.0f, c120 = -0.5f, s120 = 0.866025404f;
@@ -54,26 +56,46 @@ hx_markers_cost_config hx_markers_default_cost_config(const hx_marker_layout *la
     return cfg;
 }
 
+int hx_markers_check_cost_config(const hx_markers_cost_config *cfg)
+{
+    if (cfg == NULL)
+        return HX_EINVAL;
+    int rc = hx_check_nonneg(cfg->w_plane_per_mm);
+    for (int j = 0; j < 3 && rc == HX_OK; j++)
+        if ((rc = hx_check_nonneg(cfg->ref_dist_mm[j])) == HX_OK)
+            rc = hx_check_nonneg(cfg->w_dist_per_mm[j]);
+    return rc;
+}
+
 int hx_markers_evaluate(const hx_markers_cost_config *cfg, const hx_marker_set *set,
                         hx_markers_errors *out)
 {
-    if (cfg == NULL || set == NULL || out == NULL)
+    if (set == NULL || out == NULL)
         return HX_EINVAL;
+    int rc = hx_markers_check_cost_config(cfg);
+    if (rc != HX_OK)
+        return rc;
     const hx_vec3 *p = set->p_mm;
     hx_plane plane;
-    int rc = hx_plane_from_points(&p[HX_MARKER_RED], &p[HX_MARKER_YELLOW],
-                                  &p[HX_MARKER_GREEN], &plane);
+    rc = hx_plane_from_points(&p[HX_MARKER_RED], &p[HX_MARKER_YELLOW], &p[HX_MARKER_GREEN],
+                              &plane);
     if (rc != HX_OK)
         return rc;
     if (!hx_vec3_isfinite(p[HX_MARKER_BLUE]))
         return HX_ENONFINITE;
+    hx_markers_errors e;
     float cost = 0.0f;
     for (int j = 0; j < 3; j++) {
         float d = hx_vec3_dist(p[HX_MARKER_RED + j], p[HX_MARKER_BLUE]);
-        out->dist_err_mm[j] = fabsf(d - cfg->ref_dist_mm[j]);
-        cost += cfg->w_dist_per_mm[j] * out->dist_err_mm[j];
+        e.dist_err_mm[j] = fabsf(d - cfg->ref_dist_mm[j]);
+        cost += cfg->w_dist_per_mm[j] * e.dist_err_mm[j];
     }
-    out->plane_dist_mm = fabsf(hx_plane_signed_distance(&plane, p[HX_MARKER_BLUE]));
-    out->cost = cost + cfg->w_plane_per_mm * out->plane_dist_mm;
+    e.plane_dist_mm = fabsf(hx_plane_signed_distance(&plane, p[HX_MARKER_BLUE]));
+    e.cost = cost + cfg->w_plane_per_mm * e.plane_dist_mm;
+    /* Finite coordinates far apart can still overflow a distance; J then
+     * holds it (a weight of 0 times it is NaN, and a sum with it +inf). */
+    if (!isfinite(e.cost))
+        return HX_ENONFINITE;
+    *out = e;
     return HX_OK;
 }

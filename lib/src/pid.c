@@ -170,13 +170,14 @@ int hx_pid_step(hx_pid *pid, float setpoint, float measurement,
     float dy = pid->primed ? measurement - pid->last_measurement : 0.0f;
     float d = pid->d_pole * pid->derivative - pid->d_gain * dy;
     float q = p + d + feedforward;
-    float i_cand = clampf(pid->integral + pid->ki_h * e, c->integral_min,
-                          c->integral_max);
+    float i_raw = pid->integral + pid->ki_h * e;
+    float i_cand = clampf(i_raw, c->integral_min, c->integral_max);
     float i = antiwindup(pid, i_cand, pid->integral, q);
     float v = q + i;
     /* Finite inputs can still overflow (a huge error times a gain); commit
-     * nothing rather than store an infinity. */
-    if (!isfinite(v) || !isfinite(i) || !isfinite(d))
+     * nothing rather than store an infinity, nor one the integral clamp
+     * would turn into its limit. */
+    if (!isfinite(v) || !isfinite(i_raw) || !isfinite(d))
         return HX_ENONFINITE;
 
     pid->integral = i;

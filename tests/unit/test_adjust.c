@@ -11,6 +11,7 @@
 #include "hexavis/status.h"
 #include "../support/scene.h"
 
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -518,12 +519,18 @@ static void solver_cost_is_the_generic_cost(void **state)
     assert_int_equal(hx_adjust_cost(&cfg, &rig, obs, zero, &j_zero), HX_OK);
     assert_true(isinf(j_zero) && j_zero > 0.0f);
     assert_true(isinf(generic_cost(&cfg, &rig, obs, zero)));
-    /* A corrected pixel that overflows to ±inf (finite observation and
-     * correction, huge bounds): the generic path refuses it, so +inf, for
-     * each coordinate of each marker. */
+    /* Bounds so wide that a corrected pixel could overflow are refused
+     * (BFO's box must keep its squared diagonal finite) ... */
     hx_adjust_config wide = hx_adjust_default_config(NULL);
     wide.lower_u_px = wide.lower_v_px = -3e38f;
     wide.upper_u_px = wide.upper_v_px = 3e38f;
+    float t0[HX_ADJUST_DIM] = {0.0f}, j0;
+    assert_int_equal(hx_adjust_cost(&wide, &rig, obs, t0, &j0), HX_EINVAL);
+    /* ... and at the widest accepted ones (12 x (2e18)² x 4 < FLT_MAX), an
+     * observation at ±FLT_MAX corrected by ±1e18 still gives the generic J,
+     * for each coordinate of each marker. */
+    wide.lower_u_px = wide.lower_v_px = -1e18f;
+    wide.upper_u_px = wide.upper_v_px = 1e18f;
     for (int m = 0; m < HX_ADJUST_DIM; m++)
         for (int sign = -1; sign <= 1; sign += 2) {
             hx_stereo_obs big[HX_MARKER_COUNT];
@@ -534,12 +541,11 @@ static void solver_cost_is_the_generic_cost(void **state)
                                                                     : &big[m / 3].ur_px;
             float t[HX_ADJUST_DIM] = {0.0f}, jf;
             assert_int_equal(hx_adjust_cost(&wide, &rig, big, t, &jf), HX_OK);
-            assert_true(isfinite(jf)); /* feasible but for the overflow */
-            *px = (float)sign * 3e38f;
-            t[m] = (float)sign * 3e38f;
+            assert_true(isfinite(jf));
+            *px = (float)sign * FLT_MAX;
+            t[m] = (float)sign * 1e18f;
             assert_int_equal(hx_adjust_cost(&wide, &rig, big, t, &jf), HX_OK);
             float jg = generic_cost(&wide, &rig, big, t);
-            assert_true(isinf(jg) && jg > 0.0f);
             assert_memory_equal(&jf, &jg, sizeof jf);
             compared++;
         }

@@ -312,6 +312,27 @@ static void infeasible_points_never_win(void **state)
     assert_true(t[0] >= -1.0f && t[0] <= 1.0f && t[1] >= -1.0f && t[1] <= 1.0f);
 }
 
+/* The largest boxes accepted: 8e18 wide in one dimension (4 x 6.4e37 =
+ * 2.6e38 < FLT_MAX), with moves of 1e18 so that swims cross it.  Every
+ * trial point stays in the box and the result is finite. */
+static void huge_box_stays_finite(void **state)
+{
+    (void)state;
+    g_dim = 1;
+    hx_bfo_config cfg = box(1, -4e18f, 4e18f, 1e18f);
+    assert_int_equal(hx_bfo_check_config(&cfg), HX_OK);
+    float t[1];
+    hx_bfo_result r;
+    counter c = {0, &cfg, 0};
+    assert_int_equal(run(&cfg, sphere, &c, t, &r), HX_OK);
+    assert_int_equal(c.out_of_bounds, 0);
+    assert_int_equal(r.evaluations, c.calls);
+    assert_true(t[0] >= -4e18f && t[0] <= 4e18f);
+    assert_true(isfinite(r.cost) && r.cost == t[0] * t[0]);
+    /* Far from the start's spread: the swims did move towards 0. */
+    assert_true(fabsf(t[0]) < 1e18f);
+}
+
 static void invalid_config_is_rejected(void **state)
 {
     (void)state;
@@ -342,6 +363,11 @@ static void invalid_config_is_rejected(void **state)
     EXPECT(b.step[0] = INFINITY, HX_ENONFINITE);
     EXPECT(b.lower[1] = b.upper[1], HX_EINVAL);
     EXPECT(b.upper[2] = NAN, HX_ENONFINITE);
+    /* Finite bounds whose span overflows (the draws across it would be
+     * infinite), and a box whose squared diagonal times 4 does: 1e19² = 1e38
+     * against FLT_MAX / 4 = 8.5e37. */
+    EXPECT((b.lower[0] = -3e38f, b.upper[0] = 3e38f), HX_EINVAL);
+    EXPECT((b.lower[1] = -5e18f, b.upper[1] = 5e18f), HX_EINVAL);
     EXPECT(b.d_attract = -0.1f, HX_EINVAL);
     EXPECT(b.w_attract = NAN, HX_ENONFINITE);
     EXPECT(b.h_repellant = -1.0f, HX_EINVAL);
@@ -694,6 +720,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(bounds_are_respected),
     cmocka_unit_test(evaluations_are_counted),
     cmocka_unit_test(infeasible_points_never_win),
+    cmocka_unit_test(huge_box_stays_finite),
     cmocka_unit_test(invalid_config_is_rejected),
     cmocka_unit_test(default_config_is_the_papers),
     cmocka_unit_test(agrees_with_straightforward_algorithm),

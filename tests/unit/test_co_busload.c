@@ -116,6 +116,12 @@ static void test_schedule_bad_input(void **state)
     assert_int_equal(hx_can_bus_load(NULL, 1, 1000000u, NULL, &load), HX_EINVAL);
     assert_int_equal(hx_can_bus_load(NULL, 0, 1000000u, NULL, &load), HX_OK);
     hx_assert_near(load, 0.0, 0.0);
+    /* A finite rate whose bits per second overflow: 135 bits x 3e38 / s. */
+    s.rate_hz = 3e38f;
+    float bps = -1.0f;
+    load = -1.0f;
+    assert_int_equal(hx_can_bus_load(&s, 1, 1000000u, &bps, &load), HX_ENONFINITE);
+    assert_true(bps == -1.0f && load == -1.0f);
 }
 
 static const struct CMUnitTest tests[] = {

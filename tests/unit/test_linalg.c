@@ -117,6 +117,21 @@ static void cholesky_rejects_bad_arguments(void **state)
     memcpy(a, A3, sizeof a);
     a[1] = INFINITY; /* upper triangle: not read */
     assert_int_equal(hx_linalg_cholesky(a, l, 3), HX_OK);
+
+    /* A non-finite right-hand side, x left as it was. */
+    const float bad[] = {NAN, INFINITY, -INFINITY};
+    for (size_t k = 0; k < 3; k++) {
+        float bb[3] = {1, bad[k], 1}, xx[3] = {7, 7, 7};
+        assert_int_equal(hx_linalg_cholesky_solve(L3, bb, xx, 3), HX_ENONFINITE);
+        assert_true(xx[0] == 7 && xx[1] == 7 && xx[2] == 7);
+        memcpy(a, A3, sizeof a);
+        assert_int_equal(hx_linalg_spd_solve(a, bb, xx, 3), HX_ENONFINITE);
+    }
+    /* A finite b the solve takes beyond FLT_MAX: L = diag(1e-20, 1), so
+     * x0 = b0 / (1e-20)² = 1e40. */
+    const float tiny[4] = {1e-20f, 0, 0, 1};
+    float b2[2] = {1, 1}, x2[2];
+    assert_int_equal(hx_linalg_cholesky_solve(tiny, b2, x2, 2), HX_ENONFINITE);
 }
 
 /* A 12 x 12 SPD matrix B Bᵀ + I; the inverse and the solve are checked by
@@ -385,6 +400,21 @@ static void rotvec_maps_by_hand(void **state)
     hx_mat3 I = hx_mat3_identity();
     hx_vec3 w0 = hx_linalg_mat3_to_rotvec(&I);
     assert_true(w0.x == 0.0f && w0.y == 0.0f && w0.z == 0.0f);
+
+    /* Finite matrices that are no rotation: the answer is finite, even
+     * where differences and sums of the entries overflow and the trace is
+     * inf - inf. */
+    const float big = 3e38f;
+    const hx_mat3 odd[] = {
+        {{{big, -big, big}, {big, -big, -big}, {-big, big, big}}},
+        {{{-big, big, -big}, {-big, -big, big}, {big, -big, -big}}},
+        {{{big, big, big}, {big, big, big}, {big, big, big}}},
+        {{{0, 0, 0}, {0, 0, 0}, {0, 0, 0}}},
+    };
+    for (size_t k = 0; k < sizeof odd / sizeof odd[0]; k++) {
+        hx_vec3 v = hx_linalg_mat3_to_rotvec(&odd[k]);
+        assert_true(isfinite(v.x) && isfinite(v.y) && isfinite(v.z));
+    }
 }
 
 /* Measured over 2e5 draws: the round trip is good to 3.1e-7 of the angle at

@@ -148,6 +148,43 @@ static void cost_rejects_degenerate_sets(void **state)
     assert_int_equal(hx_markers_evaluate(&cfg, &s, &e), HX_ENONFINITE);
 }
 
+/* Every setting refused as the header says, and out left as it was. */
+static void cost_rejects_bad_settings(void **state)
+{
+    (void)state;
+    hx_marker_layout l = hx_marker_default_layout();
+    const hx_markers_cost_config good = hx_markers_default_cost_config(&l);
+    const hx_marker_set s = layout_at(&l, hx_vec3_make(0, 0, 500));
+    hx_markers_errors e, before;
+    memset(&e, 0x5A, sizeof e);
+    before = e;
+    assert_int_equal(hx_markers_check_cost_config(&good), HX_OK);
+    assert_int_equal(hx_markers_check_cost_config(NULL), HX_EINVAL);
+    assert_int_equal(hx_markers_evaluate(NULL, &s, &e), HX_EINVAL);
+    const struct {
+        float value;
+        int status;
+    } bad[] = {{-1.0f, HX_EINVAL}, {NAN, HX_ENONFINITE}, {INFINITY, HX_ENONFINITE}};
+    for (size_t k = 0; k < sizeof bad / sizeof bad[0]; k++) {
+        for (int field = 0; field < 7; field++) {
+            hx_markers_cost_config c = good;
+            float *f = field < 3 ? &c.ref_dist_mm[field]
+                       : field < 6 ? &c.w_dist_per_mm[field - 3]
+                                   : &c.w_plane_per_mm;
+            *f = bad[k].value;
+            assert_int_equal(hx_markers_check_cost_config(&c), bad[k].status);
+            assert_int_equal(hx_markers_evaluate(&c, &s, &e), bad[k].status);
+            assert_memory_equal(&e, &before, sizeof e);
+        }
+    }
+    /* Finite coordinates whose distance overflows: blue 3e38 mm away. */
+    hx_marker_set far = s;
+    far.p_mm[HX_MARKER_BLUE].x = 3e38f;
+    far.p_mm[HX_MARKER_BLUE].y = -3e38f;
+    assert_int_equal(hx_markers_evaluate(&good, &far, &e), HX_ENONFINITE);
+    assert_memory_equal(&e, &before, sizeof e);
+}
+
 static const struct CMUnitTest tests[] = {
     cmocka_unit_test(plane_through_axes),
     cmocka_unit_test(plane_x_plus_y_plus_z),
@@ -158,6 +195,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(cost_of_a_lifted_blue_marker),
     cmocka_unit_test(cost_of_a_stretched_red_marker),
     cmocka_unit_test(cost_rejects_degenerate_sets),
+    cmocka_unit_test(cost_rejects_bad_settings),
 };
 
 HX_TEST_MAIN("markers", tests)

@@ -632,6 +632,17 @@ static void nonfinite_inputs_leave_state_unchanged(void **state)
     assert_true(u == 42.0f);
     assert_memory_equal(&pid, &before, sizeof pid);
 
+    /* Ki h e overflows where nothing else does (Kp = 0): Ki h = 1e4 / s *
+     * 2 ms = 20, e = 3e38; the integral clamp must not hide it. */
+    cfg = plain_config();
+    cfg.ki_per_s = 1e4f;
+    cfg.dt_s = 0.002f;
+    assert_int_equal(hx_pid_init(&pid, &cfg), HX_OK);
+    memcpy(&before, &pid, sizeof pid);
+    assert_int_equal(hx_pid_step(&pid, 3e38f, 0.0f, 0.0f, &u), HX_ENONFINITE);
+    assert_true(u == 42.0f);
+    assert_memory_equal(&pid, &before, sizeof pid);
+
     assert_int_equal(hx_pid_step(&pid, 0.0f, 0.0f, 0.0f, NULL), HX_EINVAL);
     assert_int_equal(hx_pid_step(NULL, 0.0f, 0.0f, 0.0f, &u), HX_EINVAL);
 }

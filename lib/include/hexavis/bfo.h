@@ -98,7 +98,8 @@ typedef struct hx_bfo_config {
      *  finite and > 0; default 0.05 */
     float step[HX_BFO_MAX_DIM];
     /** lower[m] < upper[m], finite, in the coordinate's unit; default -2, 2
-     *  (the paper's L and U in px) */
+     *  (the paper's L and U in px); the box's squared diagonal
+     *  Σ (upper[m] - lower[m])² must be below FLT_MAX / 4 (about 8.5e37) */
     float lower[HX_BFO_MAX_DIM];
     float upper[HX_BFO_MAX_DIM];
     float d_attract;     /**< depth of the attractant, unit of J, >= 0; default 0.1 */
@@ -130,7 +131,8 @@ hx_bfo_config hx_bfo_default_config(int dim);
  * @retval HX_OK         usable
  * @retval HX_EINVAL     cfg is NULL, or a count, Ped, a step, a bound pair
  *                       or a swarm coefficient is out of the domain stated
- *                       for its field
+ *                       for its field, or the box is too large for its
+ *                       squared diagonal
  * @retval HX_ENONFINITE Ped, a step, a bound or a swarm coefficient is NaN
  *                       or infinite
  */

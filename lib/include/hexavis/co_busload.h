@@ -46,7 +46,8 @@ uint32_t hx_can_frame_worst_bits(uint8_t dlc, bool extended);
  * @retval HX_OK computed
  * @retval HX_EINVAL NULL pointer (streams may be NULL only when n is 0),
  *         bitrate 0, a dlc above 8 or a rate ≤ 0
- * @retval HX_ENONFINITE a rate is NaN or infinite
+ * @retval HX_ENONFINITE a rate is NaN or infinite, or the bits per second
+ *         overflow a float; nothing is written
  */
 int hx_can_bus_load(const hx_can_stream *streams, size_t n, uint32_t bitrate_bps,
                     float *bits_per_s, float *load);

@@ -50,8 +50,10 @@ int hx_linalg_cholesky(const float *a, float *l, size_t n);
  * @param b right-hand side, n
  * @param x solution, n; may equal b
  * @param n the order, >= 1
- * @retval HX_OK     x written
- * @retval HX_EINVAL a pointer is NULL or n is 0
+ * @retval HX_OK         x written
+ * @retval HX_EINVAL     a pointer is NULL or n is 0
+ * @retval HX_ENONFINITE b holds a NaN or an infinity (x untouched), or the
+ *                       solution overflows (x then holds it, partly inf)
  */
 int hx_linalg_cholesky_solve(const float *l, const float *b, float *x, size_t n);
 
@@ -62,7 +64,7 @@ int hx_linalg_cholesky_solve(const float *l, const float *b, float *x, size_t n)
  * @param b right-hand side, n
  * @param x solution, n; may equal b
  * @param n the order, >= 1
- * @return as hx_linalg_cholesky()
+ * @return as hx_linalg_cholesky(), then as hx_linalg_cholesky_solve()
  */
 int hx_linalg_spd_solve(float *a, const float *b, float *x, size_t n);
 
@@ -123,7 +125,7 @@ hx_mat3 hx_linalg_rotvec_to_mat3(hx_vec3 w_rad);
  *
  * At an angle of exactly pi either axis sign is correct; one is returned.
  * @param R a rotation matrix (orthonormal, det +1, to float accuracy);
- *          anything else gives an unspecified but finite answer
+ *          any other finite matrix gives an unspecified but finite answer
  */
 hx_vec3 hx_linalg_mat3_to_rotvec(const hx_mat3 *R);
 

@@ -84,6 +84,14 @@ typedef struct hx_markers_cost_config {
  */
 hx_markers_cost_config hx_markers_default_cost_config(const hx_marker_layout *layout);
 
+/**
+ * @brief Validate J's settings.
+ * @retval HX_OK          usable
+ * @retval HX_EINVAL      cfg is NULL, or a distance or weight is negative
+ * @retval HX_ENONFINITE  a distance or weight is NaN or infinite
+ */
+int hx_markers_check_cost_config(const hx_markers_cost_config *cfg);
+
 /** The terms of J for one marker set. */
 typedef struct hx_markers_errors {
     float dist_err_mm[3]; /**< ε^R, ε^Y, ε^G = |D^j - D_r^j|, eq. (6), mm */
@@ -93,9 +101,11 @@ typedef struct hx_markers_errors {
 
 /**
  * @brief Evaluate eqs. (5)-(8) and (11) for a marker set.
- * @retval HX_OK          out written
- * @retval HX_EINVAL      a pointer is NULL
- * @retval HX_ENONFINITE  a marker coordinate is NaN or infinite
+ * @retval HX_OK          out written (on any error it is left as it was)
+ * @retval HX_EINVAL      a pointer is NULL, or cfg is refused as by
+ *                        hx_markers_check_cost_config()
+ * @retval HX_ENONFINITE  a marker coordinate or a setting is NaN or
+ *                        infinite, or a term of J overflows
  * @retval HX_EDEGENERATE red, yellow and green are collinear: δ is undefined
  */
 int hx_markers_evaluate(const hx_markers_cost_config *cfg, const hx_marker_set *set,
