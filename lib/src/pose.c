@@ -146,5 +146,15 @@ int hx_pose_from_markers(const hx_pose_config *cfg, const hx_marker_set *markers
 float hx_angle_wrap_pi(float a_rad)
 {
     const float pi = 3.14159265358979f;
-    return a_rad - 2.0f * pi * floorf((a_rad + pi) / (2.0f * pi));
+    if (a_rad >= -pi && a_rad < pi)
+        return a_rad;
+    /* fmodf is exact, where a - 2π floor(...) loses the low bits of a
+     * large angle and can land outside the range; one rounding at most
+     * after it, and a final one that may reach π is taken to -π. */
+    float r = fmodf(a_rad, 2.0f * pi);
+    if (r >= pi)
+        r -= 2.0f * pi;
+    else if (r < -pi)
+        r += 2.0f * pi;
+    return r >= pi ? -pi : r;
 }

@@ -6,6 +6,7 @@
 #include "hexavis/prng.h"
 #include "hexavis/status.h"
 
+#include <float.h>
 #include <math.h>
 #include <string.h>
 
@@ -288,6 +289,33 @@ static void angle_wrap_range(void **state)
     hx_assert_near(hx_angle_wrap_pi(-0.5f - 4.0f * pi), -0.5, 2e-6);
     hx_assert_near(hx_angle_wrap_pi(3.0f), 3.0, 0.0);
     hx_assert_near(hx_angle_wrap_pi(3.5f), 3.5 - 2.0 * (double)pi, 1e-6);
+    assert_true(isnan(hx_angle_wrap_pi(NAN)));
+    assert_true(isnan(hx_angle_wrap_pi(INFINITY)));
+}
+
+/* Large angles stay in [-π, π) and are the remainder modulo the float 2π,
+ * here computed in double (exact: both are floats, and fmod is exact); for
+ * a moderate one, within |a| 2.8e-8 of the true angle as the header says. */
+static void angle_wrap_large(void **state)
+{
+    (void)state;
+    const float pi = 3.14159265358979f;
+    const double two_pi_f = 2.0 * (double)pi;
+    const float big[] = {3e4f, -3e4f, 12345.678f, 3e7f, -3e7f, 1e30f, -1e30f, FLT_MAX, -FLT_MAX};
+    for (size_t k = 0; k < sizeof big / sizeof big[0]; k++) {
+        float w = hx_angle_wrap_pi(big[k]);
+        assert_true(w >= -pi && w < pi);
+        double ref = fmod((double)big[k], two_pi_f);
+        if (ref >= (double)pi)
+            ref -= two_pi_f;
+        else if (ref < -(double)pi)
+            ref += two_pi_f;
+        hx_assert_near(w, ref, 1e-6);
+    }
+    const double true_pi = 3.14159265358979323846;
+    double truth = fmod(3e4, 2.0 * true_pi);
+    truth -= truth >= true_pi ? 2.0 * true_pi : 0.0;
+    hx_assert_near(hx_angle_wrap_pi(3e4f), truth, 3e4 * 2.8e-8 + 1e-6);
 }
 
 static void off_centre_blue_marker(void **state)
@@ -361,6 +389,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(quaternion_every_branch),
     cmocka_unit_test(euler_at_and_near_gimbal_lock),
     cmocka_unit_test(angle_wrap_range),
+    cmocka_unit_test(angle_wrap_large),
     cmocka_unit_test(off_centre_blue_marker),
     cmocka_unit_test(degenerate_and_bad_input),
     cmocka_unit_test(euler_round_trip),

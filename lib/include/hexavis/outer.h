@@ -9,7 +9,7 @@
  * The reference is the desired pose plus an offset c, x_r = x_d + c.  After
  * each accepted measurement x_c of the plate:
  *
- *     e = x_d − x_c                         (angles wrapped to (−π, π])
+ *     e = x_d − x_c                         (angles wrapped to [−π, π))
  *     converged  ⇔  |e_xyz| ≤ tol_mm  and  |e_α|, |e_β|, |e_γ| ≤ tol_rad
  *     otherwise  Δ = K e,  |Δ_xyz| ≤ max_step_mm (the vector is scaled),
  *                          |Δ_angle| ≤ max_step_rad (each is clipped)

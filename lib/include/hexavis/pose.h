@@ -81,7 +81,15 @@ void hx_rot_to_zyx(const hx_mat3 *R, float *alpha_rad, float *beta_rad, float *g
 /** @brief The unit quaternion (w, x, y, z), w >= 0, of a rotation matrix. */
 void hx_rot_to_quat(const hx_mat3 *R, float quat_wxyz[4]);
 
-/** @brief An angle taken to [−π, π), for differences of Euler angles. */
+/**
+ * @brief An angle taken to [−π, π), for differences of Euler angles; NaN
+ *        stays NaN and ±∞ gives NaN.
+ *
+ * Exact (a itself) inside the range and for |a| < 3π a - 2π rounded once.
+ * Larger angles are reduced by 2π rounded to a float, which is 2.8e-8 of
+ * itself off: the result then drifts from the true angle by |a| 2.8e-8 rad,
+ * but stays in the range for every finite a.
+ */
 float hx_angle_wrap_pi(float a_rad);
 
 #ifdef __cplusplus

@@ -52,7 +52,10 @@ static inline float hx_prng_uniform(hx_prng *rng)
     return (float)(hx_prng_u32(rng) >> 8) * 0x1.0p-24f;
 }
 
-/** @brief Uniform in [lo, hi). */
+/**
+ * @brief Uniform in [lo, hi]: lo + (hi - lo) u with u in [0, 1) may round
+ *        to hi itself.  hi - lo must be finite.
+ */
 static inline float hx_prng_range(hx_prng *rng, float lo, float hi)
 {
     return lo + (hi - lo) * hx_prng_uniform(rng);
