@@ -24,7 +24,11 @@ static void usage(FILE *f)
           "       hx-pose --left-dir DIR --right-dir DIR [options]\n"
           "Detect the four plate markers in each stereo pair, triangulate, adjust and\n"
           "print the marker coordinates (mm, left rectified camera frame) and the\n"
-          "plate pose (X Y Z mm, alpha beta gamma deg, robot frame).\n"
+          "plate pose (X Y Z mm, alpha beta gamma deg) in the robot frame that\n"
+          "--config's [pose] robot_from_cam_zyx_deg and robot_from_cam_t_mm define\n"
+          "(the camera->robot transform, which hx-calib robot estimates); without\n"
+          "them the transform is the identity and the pose is in the left rectified\n"
+          "camera frame too.\n"
           "  --left FILE, --right FILE       one stereo pair (PNG, JPEG)\n"
           "  --left-dir DIR, --right-dir DIR  sequences, paired in sorted name order\n"
           "  --calib FILE      calibration YAML (hx-calib); without it the images are\n"
@@ -38,8 +42,8 @@ static void usage(FILE *f)
           "  --format F        csv | json (default csv)\n"
           "  --help            this text\n"
           "Exit status: 0 every frame measured and printed; 1 a frame, a file or the\n"
-          "settings failed, or the results could not be written (the message says\n"
-          "which); 2 a command-line error.\n",
+          "settings failed, or the results (or this text) could not be written (the\n"
+          "message says which); 2 a command-line error.\n",
           f);
 }
 
@@ -80,14 +84,28 @@ static void print_set_json(const char *name, const hx_marker_set *m)
     printf("}");
 }
 
-/* 0 if everything printed so far reached stdout; else the message, 1. */
-static int stdout_failed(bool final)
+/* 0 if everything printed so far (what: "the results", "the help") reached
+ * stdout; else the message, 1. */
+static int stdout_failed(bool final, const char *what)
 {
     int rc = hx_host_stdout_status(final);
     if (rc != 0)
-        fprintf(stderr, "hx-pose: standard output: cannot write the results: %s\n",
-                strerror(-rc));
+        fprintf(stderr, "hx-pose: standard output: cannot write %s: %s\n", what, strerror(-rc));
     return rc != 0;
+}
+
+/* The messages of the vision library and the camera driver name up to two
+ * files (a stereo pair), each up to PATH_MAX long, besides their own text. */
+enum { MSG_SIZE = 2 * HX_HOST_OUT_PATH_MAX + 1024 };
+
+/* "hx-pose: msg" from a buffer of size bytes that its writer filled with
+ * snprintf: a message that fills it may have been cut there, and says so
+ * rather than end mid-word as if whole (an argument may be longer than
+ * PATH_MAX, an OpenCV exception's text has no bound). */
+static void say(const char *msg, size_t size)
+{
+    fprintf(stderr, "hx-pose: %s%s\n", msg,
+            strlen(msg) + 1 >= size ? " [... message cut: longer than hx-pose holds]" : "");
 }
 
 int main(int argc, char **argv)
@@ -116,7 +134,7 @@ int main(int argc, char **argv)
         case O_MARKERS: markers = optarg; break;
         case O_FORMAT: format = optarg; break;
         case O_CONFIG: config_path = optarg; break;
-        case 'h': usage(stdout); return 0;
+        case 'h': usage(stdout); return stdout_failed(true, "the help");
         default: usage(stderr); return 2;
         }
     }
@@ -140,11 +158,11 @@ int main(int argc, char **argv)
             fprintf(stderr, "hx-pose: cannot read %s: %s\n", config_path, strerror(-rd));
             return 1;
         }
-        char msg[256];
+        char msg[MSG_SIZE];
         int rc = hx_vision_config_load(&cfg, text, len, config_path, msg, sizeof msg);
         free(text);
         if (rc != HX_OK) {
-            fprintf(stderr, "hx-pose: %s\n", msg);
+            say(msg, sizeof msg);
             return 1;
         }
     }
@@ -168,10 +186,10 @@ int main(int argc, char **argv)
     }
     static hx_vision_calib calib;
     if (calib_path != NULL) {
-        char err[256];
+        char err[MSG_SIZE];
         int rc = hx_vision_calib_load_mm(calib_path, &calib, err, sizeof err);
         if (rc != HX_OK) {
-            fprintf(stderr, "hx-pose: %s\n", err);
+            say(err, sizeof err);
             return 1;
         }
         cfg.calib = &calib;
@@ -181,9 +199,9 @@ int main(int argc, char **argv)
     hx_camera_files_init(&cam);
     int rc = hx_camera_open(&cam.dev, left, right);
     if (rc != 0) {
-        char err[256] = "";
+        char err[MSG_SIZE] = "";
         hx_camera_last_error(&cam.dev, err, sizeof err);
-        fprintf(stderr, "hx-pose: %s\n", err[0] ? err : strerror(-rc));
+        say(err[0] ? err : strerror(-rc), sizeof err);
         hx_camera_close(&cam.dev);
         return 1;
     }
@@ -212,9 +230,9 @@ int main(int argc, char **argv)
         if (rc == -ENODATA)
             break;
         if (rc != 0) {
-            char err[256] = "";
+            char err[MSG_SIZE] = "";
             hx_camera_last_error(&cam.dev, err, sizeof err);
-            fprintf(stderr, "hx-pose: %s\n", err[0] ? err : strerror(-rc));
+            say(err[0] ? err : strerror(-rc), sizeof err);
             status = 1;
             break;
         }
@@ -251,14 +269,14 @@ int main(int argc, char **argv)
             print_pose_csv(&r.pose.pose);
             printf(",%.4g,%.4g,%d\n", (double)r.shape_raw.cost, (double)r.shape.cost, r.adjust_accepted);
         }
-        if (stdout_failed(false)) {
+        if (stdout_failed(false, "the results")) {
             status = 1;
             break;
         }
     }
     hx_vision_destroy(v);
     hx_camera_close(&cam.dev);
-    if (status == 0 && stdout_failed(true))
+    if (status == 0 && stdout_failed(true, "the results"))
         status = 1;
     return status;
 }

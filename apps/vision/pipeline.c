@@ -240,25 +240,33 @@ int hx_vision_process(hx_vision *v, const hx_image *left, const hx_image *right,
     return hx_vision_process_detections(v, out);
 }
 
-static int parse_floats(const char *s, float *out, int n)
+/* The n numbers of s, separated by blanks or commas, each within
+ * [-limit, limit].  Each token is parsed whole from a copy that can hold all
+ * of s (hx_ini_parse_float reads up to a NUL): a fixed token buffer would
+ * split one long spelling of a number into two numbers. */
+static int parse_floats(const char *s, float *out, int n, float limit)
 {
-    for (int i = 0; i < n; i++) {
-        while (*s == ' ' || *s == '\t' || *s == ',')
-            s++;
-        char buf[48];
-        size_t k = 0;
-        while (s[k] != '\0' && s[k] != ' ' && s[k] != '\t' && s[k] != ',' && k + 1 < sizeof buf) {
-            buf[k] = s[k];
-            k++;
-        }
-        buf[k] = '\0';
-        if (k == 0 || hx_ini_parse_float(buf, &out[i]) != HX_OK)
-            return HX_EINVAL;
-        s += k;
+    const size_t len = strlen(s);
+    char *buf = malloc(len + 1u);
+    if (buf == NULL)
+        return HX_ENOSPC;
+    memcpy(buf, s, len + 1u);
+    int rc = HX_OK;
+    char *p = buf;
+    for (int i = 0; i < n && rc == HX_OK; i++) {
+        p += strspn(p, " \t,");
+        char *end = p + strcspn(p, " \t,");
+        const char sep = *end;
+        *end = '\0';
+        if (end == p || hx_ini_parse_float(p, &out[i]) != HX_OK || !(fabsf(out[i]) <= limit))
+            rc = HX_EINVAL;
+        *end = sep;
+        p = end;
     }
-    while (*s == ' ' || *s == '\t')
-        s++;
-    return *s == '\0' ? HX_OK : HX_EINVAL;
+    if (rc == HX_OK && p[strspn(p, " \t")] != '\0')
+        rc = HX_EINVAL;
+    free(buf);
+    return rc;
 }
 
 int hx_vision_config_set(hx_vision_config *cfg, const char *section, const char *key,
@@ -299,18 +307,24 @@ int hx_vision_config_set(hx_vision_config *cfg, const char *section, const char 
     if (strcmp(section, "pose") == 0) {
         float f[3];
         if (strcmp(key, "robot_from_cam_zyx_deg") == 0) {
-            if (parse_floats(value, f, 3) != HX_OK) {
-                *why = "expected three angles in degrees: alpha beta gamma";
-                return HX_EINVAL;
+            rc = parse_floats(value, f, 3, 360.0f);
+            if (rc != HX_OK) {
+                *why = rc == HX_ENOSPC ? "robot_from_cam_zyx_deg: out of memory"
+                                       : "robot_from_cam_zyx_deg: expected three angles in "
+                                         "degrees, alpha beta gamma, each within -360..360";
+                return rc;
             }
             const float k = 3.14159265f / 180.0f;
             cfg->pose.robot_from_cam.R = hx_rot_from_zyx(f[0] * k, f[1] * k, f[2] * k);
             return HX_OK;
         }
         if (strcmp(key, "robot_from_cam_t_mm") == 0) {
-            if (parse_floats(value, f, 3) != HX_OK) {
-                *why = "expected three lengths in mm: x y z";
-                return HX_EINVAL;
+            rc = parse_floats(value, f, 3, 10000.0f);
+            if (rc != HX_OK) {
+                *why = rc == HX_ENOSPC ? "robot_from_cam_t_mm: out of memory"
+                                       : "robot_from_cam_t_mm: expected three lengths in mm, "
+                                         "x y z, each within -10000..10000 (10 m)";
+                return rc;
             }
             cfg->pose.robot_from_cam.t = hx_vec3_make(f[0], f[1], f[2]);
             return HX_OK;

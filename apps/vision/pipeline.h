@@ -4,7 +4,8 @@
  *        four markers in both images, undistort and rectify their centres
  *        with the calibration, check the rows agree, triangulate, adjust
  *        (none, the paper's BFO, or the rigid layout fit) and compute the
- *        plate pose in the robot frame.
+ *        plate pose in the robot frame of pose.robot_from_cam (by default
+ *        the identity: then it is the left rectified camera frame).
  *
  * Every failure is reported with its stage, the marker and image at fault
  * and a sentence for the user; nothing is guessed (a marker missing in one
@@ -143,7 +144,16 @@ int hx_vision_process_detections(hx_vision *v, hx_vision_result *out);
  *     robot_from_cam_zyx_deg = 0 0 180   ; α β γ of R = Rz(α) Ry(β) Rx(γ)
  *     robot_from_cam_t_mm = 0 0 700      ; t of p_O = R p_cam + t
  *
- * @retval HX_OK, 1 (not a section of the pipeline's), HX_EINVAL (bad key or value)
+ * The [pose] keys (hx-calib robot prints them; default: the identity) take
+ * three numbers separated by blanks or commas: angles within ±360 degrees
+ * and lengths within ±10000 mm, each.  10 m is beyond any rig here, and
+ * there a float still holds the markers taken to the robot frame to ~1 µm;
+ * far beyond it rounding swallows their few cm apart and every frame's pose
+ * fails as degenerate.
+ *
+ * @retval HX_OK, 1 (not a section of the pipeline's), HX_EINVAL (bad key or
+ *         value; *why names the key of a [pose] value), HX_ENOSPC (out of
+ *         memory for a [pose] value)
  */
 int hx_vision_config_set(hx_vision_config *cfg, const char *section, const char *key,
                          const char *value, const char **why);

@@ -120,6 +120,29 @@ static void drawn_pair(void **state)
         hx_vision_destroy(v);
     }
 
+    /* The transform at the edges of its ranges (pipeline.h) still measures:
+     * +-360 deg about each axis is no turn, so the pose is the camera
+     * frame's moved by t. */
+    {
+        hx_vision_config cfg = hx_vision_default_config();
+        char msg[200];
+        const char edge[] = "[pose]\nrobot_from_cam_zyx_deg = 360 -360 360\n"
+                            "robot_from_cam_t_mm = -10000 10000 10000\n";
+        assert_int_equal(hx_vision_config_load(&cfg, edge, strlen(edge), "v.ini", msg, sizeof msg),
+                         HX_OK);
+        hx_vision *v;
+        assert_int_equal(hx_vision_create(&cfg, &v), HX_OK);
+        static hx_vision_result res;
+        int rc = hx_vision_process(v, &l, &r, &res);
+        if (rc != HX_OK)
+            fail_msg("t at 10 m: %s", res.reason);
+        hx_pose moved = want;
+        moved.x_mm -= 10000.0f, moved.y_mm += 10000.0f, moved.z_mm += 10000.0f;
+        /* the 0.2 mm of the exact-transform case, plus ~1 um of float at 10 m */
+        pose_near(&res.pose.pose, &moved, 0.2, 0.3);
+        hx_vision_destroy(v);
+    }
+
     /* rows that disagree: the right image shifted down by 3 px */
     memmove(g_px[1] + 3 * 3 * W, g_px[1], sizeof g_px[1] - 3 * 3 * W);
     hx_vision_config cfg = hx_vision_default_config();
@@ -158,7 +181,8 @@ static void config_ini(void **state)
     assert_int_equal(cfg.detect.hsv[HX_MARKER_RED].h_max, 8);
     const char bad[] = "[pose]\nrobot_from_cam_t_mm = 1 2\n";
     assert_int_equal(hx_vision_config_load(&cfg, bad, strlen(bad), "v.ini", msg, sizeof msg), HX_EINVAL);
-    assert_string_equal(msg, "v.ini:2: expected three lengths in mm: x y z");
+    assert_string_equal(msg, "v.ini:2: robot_from_cam_t_mm: expected three lengths in mm, x y z, "
+                             "each within -10000..10000 (10 m)");
     /* each in range, together impossible: named (hexa-ctl and hx-pose
      * both read their vision settings through this) */
     hx_vision_config fresh = hx_vision_default_config();
@@ -177,6 +201,54 @@ static void config_ini(void **state)
                      HX_EINVAL);
     assert_string_equal(msg, "v.ini:4: [marker.yellow] tag_id = 3 is [marker.green]'s too (its "
                              "default): each marker needs a tag of its own");
+}
+
+/* The [pose] values: three numbers, each token read whole however long its
+ * spelling, each within its documented range (pipeline.h). */
+static void config_pose_values(void **state)
+{
+    (void)state;
+    char msg[200];
+    /* 1 + 10^-49 is 1 in float; 51 characters, one number */
+    const char *const one = "1.0000000000000000000000000000000000000000000000001";
+    char text[160];
+    snprintf(text, sizeof text, "[pose]\nrobot_from_cam_t_mm = %s 2 3\n", one);
+    hx_vision_config cfg = hx_vision_default_config();
+    assert_int_equal(hx_vision_config_load(&cfg, text, strlen(text), "v.ini", msg, sizeof msg), HX_OK);
+    hx_assert_near(cfg.pose.robot_from_cam.t.x, 1.0, 0.0);
+    hx_assert_near(cfg.pose.robot_from_cam.t.y, 2.0, 0.0);
+    hx_assert_near(cfg.pose.robot_from_cam.t.z, 3.0, 0.0);
+    /* two numbers are not three, however long the first */
+    snprintf(text, sizeof text, "[pose]\nrobot_from_cam_t_mm = %s 2\n", one);
+    cfg = hx_vision_default_config();
+    assert_int_equal(hx_vision_config_load(&cfg, text, strlen(text), "v.ini", msg, sizeof msg),
+                     HX_EINVAL);
+    assert_non_null(strstr(msg, "v.ini:2: robot_from_cam_t_mm: "));
+    /* commas separate too; one after the third number is a fourth, empty */
+    const char commas[] = "[pose]\nrobot_from_cam_t_mm = -4, 5,6\n";
+    assert_int_equal(hx_vision_config_load(&cfg, commas, strlen(commas), "v.ini", msg, sizeof msg),
+                     HX_OK);
+    hx_assert_near(cfg.pose.robot_from_cam.t.x, -4.0, 0.0);
+    hx_assert_near(cfg.pose.robot_from_cam.t.z, 6.0, 0.0);
+    const char trailing[] = "[pose]\nrobot_from_cam_t_mm = 4 5 6,\n";
+    assert_int_equal(hx_vision_config_load(&cfg, trailing, strlen(trailing), "v.ini", msg, sizeof msg),
+                     HX_EINVAL);
+    /* out of range, each refused at its line with its key */
+    static const struct {
+        const char *text, *want;
+    } out[] = {
+        {"[pose]\nrobot_from_cam_t_mm = 1e38 1e38 1e38\n", "v.ini:2: robot_from_cam_t_mm: "},
+        {"[pose]\n\nrobot_from_cam_t_mm = 0 0 10000.01\n", "v.ini:3: robot_from_cam_t_mm: "},
+        {"[pose]\nrobot_from_cam_t_mm = -10001 0 0\n", "v.ini:2: robot_from_cam_t_mm: "},
+        {"[pose]\nrobot_from_cam_zyx_deg = 0 0 361\n", "v.ini:2: robot_from_cam_zyx_deg: "},
+        {"[pose]\nrobot_from_cam_zyx_deg = -1e30 0 0\n", "v.ini:2: robot_from_cam_zyx_deg: "},
+    };
+    for (size_t i = 0; i < sizeof out / sizeof out[0]; i++) {
+        cfg = hx_vision_default_config();
+        int rc = hx_vision_config_load(&cfg, out[i].text, strlen(out[i].text), "v.ini", msg, sizeof msg);
+        if (rc != HX_EINVAL || strstr(msg, out[i].want) == NULL)
+            fail_msg("%s: rc %d, '%s'", out[i].text, rc, msg);
+    }
 }
 
 /* The simulated camera with parallel ideal pinholes: the rectified rig is
@@ -264,6 +336,7 @@ static void rendered_tags(void **state)
 static const struct CMUnitTest tests[] = {
     cmocka_unit_test(drawn_pair),
     cmocka_unit_test(config_ini),
+    cmocka_unit_test(config_pose_values),
     cmocka_unit_test(rendered_discs),
     cmocka_unit_test(rendered_tags),
 };

@@ -12,7 +12,8 @@
 # and the rigid fit, and each marker taken to {O} with our transform.  Then
 # the same with the deliberately wrong calibration (hx-render --calib,
 # default error: baseline 0.5 mm, focal 3 px, principal point 2 px, 1 mrad),
-# the AprilTag path on 5 poses, and two frames with a marker out of view.
+# the AprilTag path on 5 poses, and two frames with a marker out of view;
+# then how hx-pose takes its settings and fails (below).
 # Last line "pose-e2e: N passed, M failed".
 #
 #   tests/vision/pose_e2e_check.sh [BUILD_DIR]      (default build/release)
@@ -55,6 +56,13 @@
 # Failure: a marker whose centre truth.json puts outside an image must make
 # hx-pose exit 1 (not 2, a usage error), print no pose, and name the marker,
 # the image and the pair's files.
+#
+# Settings and messages: [pose] values out of their range or not three
+# numbers are refused at load (file:line and key); without [pose] the pose is
+# the truth in the left rectified camera frame, as --help says; --help to a
+# full stdout fails (exit 1); messages after a 170-character directory end
+# with their known final words, and one longer than hx-pose holds says it
+# was cut.
 #
 # Units: a calibration in board squares (length_unit: squares) is refused by
 # hx-pose and hexa-ctl, naming the file and --square-mm; a file from before
@@ -166,8 +174,38 @@ def errors(truth, yaml, out):
             worst = max(worst, math.dist(po, truth_mk[name]))
         print("%s_pos %.4f\n%s_ang %.4f\n%s_mk %.4f" % (key, pos, key, an, key, worst))
 
+def camframe(truth, yaml, out):
+    """hx-pose's rigid pose without a [pose] transform against the truth taken
+    to the left rectified camera frame: position (mm) and rotation angle (deg)."""
+    j = json.load(open(truth))
+    p = j["pose"]
+    R, t = robot_from_rect(truth, yaml)
+    Rt = tr(R)   # p_rect = Rᵀ (p_O - t)
+    d = [p["x_mm"] - t[0], p["y_mm"] - t[1], p["z_mm"] - t[2]]
+    want_p = [sum(Rt[i][k] * d[k] for k in range(3)) for i in range(3)]
+    want_R = mul(Rt, rot_zyx(p["alpha_deg"], p["beta_deg"], p["gamma_deg"]))
+    q = json.loads(open(out).read())["pose"]
+    print("%.4f %.4f" % (math.dist((q["X_mm"], q["Y_mm"], q["Z_mm"]), want_p),
+                         ang(rot_zyx(q["alpha_deg"], q["beta_deg"], q["gamma_deg"]), want_R)))
+
+def flip_p2(src, dst):
+    """src with P2[0][3] = -fx * baseline negated: a rig with a negative baseline."""
+    text = open(src).read()
+    m = re.search(r'^P2:\s*!!opencv-matrix\s+rows:\s*3\s+cols:\s*4\s+dt:\s*\w+\s+data:\s*\[([^\]]*)\]',
+                  text, re.M)
+    if not m:
+        sys.exit("%s: no P2" % src)
+    v = [float(x) for x in m.group(1).replace(',', ' ').split()]
+    v[3] = -v[3]
+    open(dst, "w").write(text[:m.start(1)] + " " + ", ".join(repr(x) for x in v) + " "
+                         + text[m.end(1):])
+
 cmd = sys.argv[1]
-if cmd == "ini":
+if cmd == "camframe":
+    camframe(sys.argv[2], sys.argv[3], sys.argv[4])
+elif cmd == "flip_p2":
+    flip_p2(sys.argv[2], sys.argv[3])
+elif cmd == "ini":
     ini(sys.argv[2], sys.argv[3])
 elif cmd == "geometry":
     geometry(sys.argv[2])
@@ -371,6 +409,59 @@ printf '[detect]\nmin_area_px = 5000\nmax_area_px = 10\n' >"$TMP/area.ini"
 err=$("$POSE" --left "$D1/left.png" --right "$D1/right.png" --config "$TMP/area.ini" 2>&1 >/dev/null); rc=$?
 check "min_area_px 5000 > max_area_px 10: exit 1 ($rc), the file and both keys named: $err" \
     test $rc -eq 1 -a -n "$(grep -F "area.ini" <<<"$err" | grep -F min_area_px | grep -F max_area_px)"
+
+# The [pose] transform's values: out of range (1e38 mm loaded, then failed
+# every frame as degenerate) or one long number with a second (a split token
+# made it three) are refused at load, naming the file:line and the key.
+printf '[pose]\nrobot_from_cam_t_mm = 1e38 1e38 1e38\n' >"$TMP/t-big.ini"
+printf '[pose]\nrobot_from_cam_t_mm = 1.0000000000000000000000000000000000000000000000001 2\n' >"$TMP/t-two.ini"
+for f in t-big t-two; do
+    "$POSE" --left "$D1/left.png" --right "$D1/right.png" --calib "$TMP/true.yaml" \
+        --config "$TMP/$f.ini" >"$TMP/$f.out" 2>"$TMP/$f.err"; rc=$?
+    check "[pose] $(sed -n 2p "$TMP/$f.ini"): exit 1 ($rc), no pose, the file:line and key named: $(head -c 300 "$TMP/$f.err")" \
+        test $rc -eq 1 -a ! -s "$TMP/$f.out" -a -n "$(grep -F "hx-pose: $TMP/$f.ini:2: robot_from_cam_t_mm" "$TMP/$f.err")"
+done
+
+# Without a [pose] transform the pose is in the left rectified camera frame,
+# as --help says, which also names the keys that change it and their source.
+"$POSE" --left "$D1/left.png" --right "$D1/right.png" --calib "$TMP/true.yaml" --method rigid \
+    --format json >"$TMP/cam.json" 2>"$TMP/cam.err"; rc=$?
+read -r cpos cang < <(python3 "$TMP/pe.py" camframe "$D1/truth.json" "$TMP/true.yaml" "$TMP/cam.json")
+holds "no --config: exit 0 ($rc), the pose is the truth in the left rectified camera frame (rigid: $cpos mm, $cang deg; bounds as above 0.15 mm, 0.3 deg)" \
+    'r == 0 && p < 0.15 && a < 0.3' r="$rc" p="${cpos:-}" a="${cang:-}"
+help=$("$POSE" --help 2>&1); rc=$?
+# the help's lines joined, so that a phrase may break across them
+flat=$(tr -s ' \n' ' ' <<<"$help")
+okh=1
+for want in "robot_from_cam_zyx_deg" "robot_from_cam_t_mm" "hx-calib robot" \
+    "the pose is in the left rectified camera frame"; do
+    [[ $flat == *"$want"* ]] || { okh=0; echo "     --help lacks '$want'"; }
+done
+check "--help: exit 0 ($rc), says which frame the pose is in without the [pose] keys, names both keys and hx-calib robot" \
+    test $rc -eq 0 -a $okh -eq 1
+err=$("$POSE" --help 2>&1 >/dev/full); rc=$?
+check "--help > /dev/full: exit 1 ($rc) and says so: $err" \
+    test $rc -eq 1 -a -n "$(grep -F "hx-pose: standard output: " <<<"$err")"
+
+# Messages are whole after a long directory name (170 characters: a reason
+# cut at 255 characters ended mid-word), with their known final words; and a
+# message longer than hx-pose holds says it was cut.
+LD=$TMP/$(printf 'd%.0s' {1..170})
+mkdir -p "$LD"
+python3 "$TMP/pe.py" flip_p2 "$TMP/true.yaml" "$LD/c.yaml"
+err=$("$POSE" --left "$D1/left.png" --right "$D1/right.png" --calib "$LD/c.yaml" 2>&1 >/dev/null); rc=$?
+check "--calib DIR/c.yaml with a negative baseline, DIR 170 characters: exit 1 ($rc), the whole message: ...${err: -120}" \
+    test $rc -eq 1 -a -n "$(grep -F "hx-pose: $LD/c.yaml: P1/P2 are not a horizontal rectified rig" <<<"$err" |
+                             grep -F "(P2[0][3] = -fx * baseline, P2[1][3] = 0, same fy and cy): ")"
+printf '[detect]\nmin_area_px = 50000\n' >"$LD/v.ini"
+err=$("$POSE" --left "$D1/left.png" --right "$D1/right.png" --config "$LD/v.ini" 2>&1 >/dev/null); rc=$?
+check "--config DIR/v.ini, min_area_px 50000 above the default max_area_px 40000, DIR 170 characters: exit 1 ($rc), the whole message: ...${err: -120}" \
+    test $rc -eq 1 -a -n "$(grep -F "hx-pose: $LD/v.ini: [detect] min_area_px (50000) is above max_area_px (40000)" <<<"$err" |
+                             grep -F "; min_area_px must be <= max_area_px")"
+far=$TMP/$(printf './%.0s' {1..5000})left.png
+err=$("$POSE" --left "$far" --right "$D1/right.png" 2>&1 >/dev/null); rc=$?
+check "--left of 10000 characters: exit 1 ($rc), the message says it was cut: ...${err: -120}" \
+    test $rc -eq 1 -a -n "$(grep -F "hx-pose: $TMP/././" <<<"$err" | grep "message cut")"
 
 # A calibration in board squares measures nothing in mm: refused, naming the
 # file and the fix.  hexa-ctl reads it before the camera and the bus (exit 2).
