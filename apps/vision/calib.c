@@ -9,11 +9,13 @@
 #include "hexavis/linalg.h"
 #include "hexavis/status.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 static void say(char *err, size_t err_size, const char *fmt, ...)
 {
@@ -76,7 +78,89 @@ hx_vision_calib_config hx_vision_calib_default_config(void)
     c.alpha = 0.0;
     c.fix_k3 = 1;
     c.fix_intrinsic = 0;
+    c.max_rms_px = 1.0;
+    c.max_epipolar_px = 1.0;
     return c;
+}
+
+/*
+ * Each image once, by device and inode, so that two names of one file
+ * (a/./b.jpg and a/b.jpg, a link) are one: the same view twice weighs the
+ * fit towards it and counts towards HX_VISION_MIN_PAIRS as if it were
+ * another (three copies of one pair fit a baseline three times too long),
+ * and one camera's image given as the other's is a pairing error.  Every
+ * name is stat()ed first, so a missing image is named before minutes of
+ * corner detection.
+ */
+static int check_images(const char *const *left, const char *const *right, size_t n,
+                        char *err, size_t err_size)
+{
+    struct stat *st = malloc((2 * n + 1) * sizeof *st);
+    if (st == NULL) {
+        say(err, err_size, "calibrate: out of memory");
+        return HX_ENOSPC;
+    }
+    static const char *const side[2] = {"left", "right"};
+    int rc = HX_OK;
+    for (size_t i = 0; i < 2 * n && rc == HX_OK; i++) {
+        const char *name = i < n ? left[i] : right[i - n];
+        if (stat(name, &st[i]) != 0) {
+            say(err, err_size, "%s: cannot read: %s", name, strerror(errno));
+            rc = HX_CALIB_EIO;
+        }
+        for (size_t j = 0; j < i && rc == HX_OK; j++)
+            if (st[j].st_dev == st[i].st_dev && st[j].st_ino == st[i].st_ino) {
+                say(err, err_size,
+                    "%s: listed twice, as the %s image of pair %zu (%s) and the %s image of "
+                    "pair %zu: each view may be used once",
+                    name, side[j >= n], j % n + 1, j < n ? left[j] : right[j - n],
+                    side[i >= n], i % n + 1);
+                rc = HX_EINVAL;
+            }
+    }
+    free(st);
+    return rc;
+}
+
+/*
+ * Whether each camera matrix is one of a camera that sees its image: focal
+ * lengths positive and finite, the principal point inside the image.  Views
+ * paired wrongly can be fitted with one that is not (cx 934 px in a 640 px
+ * image), and a file holding one fails every frame later with no word of
+ * why.  The message starts with where ("FILE: key ", or "calibration
+ * refused: ").  0, or -1 with the message.
+ */
+static int check_cameras(const hx_vision_calib *c, const char *where, char *err,
+                         size_t err_size)
+{
+    const int size[2] = {c->image_width, c->image_height};
+    for (int s = 0; s < 2; s++)
+        for (int a = 0; a < 2; a++) { /* x: fx K[0][0], cx K[0][2]; y: fy K[1][1], cy K[1][2] */
+            const double f = c->K[s][4 * a], p = c->K[s][3 * a + 2];
+            if (!(f > 0.0) || !isfinite(f)) {
+                say(err, err_size,
+                    "%s'K%d' entry [%d][%d] (f%c) is %g px, not a positive focal length", where,
+                    s + 1, a, a, "xy"[a], f);
+                return -1;
+            }
+            if (!(p >= 0.0 && p <= size[a])) {
+                say(err, err_size, "%s'K%d' entry [%d][2] (c%c) is %g px, outside the %dx%d image",
+                    where, s + 1, a, "xy"[a], p, c->image_width, c->image_height);
+                return -1;
+            }
+        }
+    return 0;
+}
+
+/* HX_OK when v is within bound, else HX_CALIB_EREFUSED with the message. */
+static int within(const char *what, double v, double bound, const char *option, const char *hint,
+                  char *err, size_t err_size)
+{
+    if (v <= bound)
+        return HX_OK;
+    say(err, err_size, "calibration refused: %s %.4g px is above its bound of %g px (%s): %s",
+        what, v, bound, option, hint);
+    return HX_CALIB_EREFUSED;
 }
 
 double hx_vision_epipolar_error(const double F[9], const double *left_px,
@@ -171,16 +255,23 @@ int hx_vision_calibrate_stereo(const hx_vision_calib_config *cfg,
         return HX_EINVAL;
     }
     if (cfg->board_cols < 2 || cfg->board_rows < 2 || cfg->board_cols == cfg->board_rows ||
-        !(cfg->square_mm >= 0.0) || !isfinite(cfg->square_mm) ||
-        !(cfg->alpha == -1.0 || (cfg->alpha >= 0.0 && cfg->alpha <= 1.0))) {
+        !(cfg->square_mm == 0.0 || (cfg->square_mm >= HX_VISION_SQUARE_MM_MIN &&
+                                    cfg->square_mm <= HX_VISION_SQUARE_MM_MAX)) ||
+        !(cfg->alpha == -1.0 || (cfg->alpha >= 0.0 && cfg->alpha <= 1.0)) ||
+        !(cfg->max_rms_px > 0.0) || !(cfg->max_epipolar_px > 0.0)) {
         /* A square board (cols == rows) has no unique corner order, so the
          * views of the two cameras could be matched rotated by 90 degrees. */
         say(err, err_size,
             "calibrate: bad settings (board %dx%d must be at least 2x2 and not square, "
-            "square size %g must be > 0 mm or 0 if unknown, alpha %g must be -1 or in [0, 1])",
-            cfg->board_cols, cfg->board_rows, cfg->square_mm, cfg->alpha);
+            "square size %g must be %g to %g mm or 0 if unknown, alpha %g must be -1 or in "
+            "[0, 1], the bounds %g and %g px must be > 0)",
+            cfg->board_cols, cfg->board_rows, cfg->square_mm, HX_VISION_SQUARE_MM_MIN,
+            HX_VISION_SQUARE_MM_MAX, cfg->alpha, cfg->max_rms_px, cfg->max_epipolar_px);
         return HX_EINVAL;
     }
+    int rc = check_images(left, right, n, err, err_size);
+    if (rc != HX_OK)
+        return rc;
     const size_t per = (size_t)cfg->board_cols * (size_t)cfg->board_rows;
     float *cl = malloc((n + 1) * per * 2 * sizeof *cl);
     float *cr = malloc((n + 1) * per * 2 * sizeof *cr);
@@ -190,7 +281,7 @@ int hx_vision_calibrate_stereo(const hx_vision_calib_config *cfg,
         say(err, err_size, "calibrate: out of memory");
         return HX_ENOSPC;
     }
-    int w0 = 0, h0 = 0, rc = HX_OK;
+    int w0 = 0, h0 = 0;
     size_t k = 0;
     for (size_t i = 0; i < n && rc == HX_OK; i++) {
         const char *name[2] = {left[i], right[i]};
@@ -253,6 +344,14 @@ int hx_vision_calibrate_stereo(const hx_vision_calib_config *cfg,
         out->length_unit = cfg->square_mm > 0.0 ? HX_VISION_LENGTH_MM : HX_VISION_LENGTH_SQUARES;
         rc = hx_calib_cv_calibrate(&board, cl, cr, k, w0, h0, out, err, err_size);
     }
+    /* What views paired wrongly or the wrong board size give, before the
+     * epipolar error, which needs a usable lens model to undistort with. */
+    if (rc == HX_OK)
+        rc = within("the RMS reprojection error", out->rms_px, cfg->max_rms_px, "--max-rms-px",
+                    "are the left and right images paired view by view, and is --board right?",
+                    err, err_size);
+    if (rc == HX_OK && check_cameras(out, "calibration refused: ", err, err_size) != 0)
+        rc = HX_CALIB_EREFUSED;
     if (rc == HX_OK) {
         /* The epipolar error on the lens-corrected corners, from F alone. */
         const size_t m = k * per;
@@ -269,6 +368,13 @@ int hx_vision_calibrate_stereo(const hx_vision_calib_config *cfg,
                 ur[i] = cr[i];
             }
             out->epipolar_px = hx_vision_epipolar_error(out->F, ul, ur, m);
+            if (rc == HX_OK)
+                rc = within("the mean epipolar error", out->epipolar_px, cfg->max_epipolar_px,
+                            "--max-epipolar-px",
+                            "are the left and right images paired view by view?", err,
+                            err_size);
+            else
+                say(err, err_size, "calibrate: undistorting the corners failed");
             if (rc == HX_OK) {
                 rc = hx_vision_calib_rig(out, &out->rig);
                 if (rc != HX_OK)
@@ -276,8 +382,6 @@ int hx_vision_calibrate_stereo(const hx_vision_calib_config *cfg,
                         "calibration gives no horizontal rectified rig (%s): are left "
                         "and right swapped, or the cameras one above the other?",
                         hx_status_str(rc));
-            } else {
-                say(err, err_size, "calibrate: undistorting the corners failed");
             }
         }
         free(ul);
@@ -344,6 +448,10 @@ int hx_vision_calib_load(const char *path, hx_vision_calib *out, char *err, size
     /* Before length_unit, hx-calib's help said "--square-mm 1 if unknown". */
     if (!unit_given)
         c.length_unit = c.square_mm == 1.0 ? HX_VISION_LENGTH_SQUARES : HX_VISION_LENGTH_MM;
+    char where[HX_HOST_OUT_PATH_MAX + 16];
+    snprintf(where, sizeof where, "%s: key ", path);
+    if (check_cameras(&c, where, err, err_size) != 0)
+        return HX_CALIB_EVALUE;
     rc = hx_vision_calib_rig(&c, &c.rig);
     if (rc != HX_OK) {
         say(err, err_size,

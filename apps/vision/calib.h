@@ -49,7 +49,9 @@ enum hx_vision_calib_status {
     HX_CALIB_ENOBOARD = -65,/**< the board is not in an image, or too few pairs show it */
     HX_CALIB_EKEY = -66,    /**< a key is missing from a calibration file */
     HX_CALIB_ESIZE = -67,   /**< images of different sizes, or a matrix of the wrong size */
-    HX_CALIB_EUNIT = -68    /**< the lengths are in board squares where mm are needed */
+    HX_CALIB_EUNIT = -68,   /**< the lengths are in board squares where mm are needed */
+    HX_CALIB_EVALUE = -69,  /**< a value in a calibration file is out of its range */
+    HX_CALIB_EREFUSED = -70 /**< a calibration's result fails its checks (see hx_vision_calibrate_stereo) */
 };
 
 /** What a calibration's lengths are measured in. */
@@ -90,9 +92,9 @@ typedef struct hx_vision_calib {
 typedef struct hx_vision_calib_config {
     int board_cols;      /**< inner corners along a row; default 9 */
     int board_rows;      /**< inner corners along a column; default 6 */
-    /** side of one square, mm; 0 (the default) when it is not known: the
-     *  board is then measured in squares, and so is the result
-     *  (HX_VISION_LENGTH_SQUARES) */
+    /** side of one square, mm, HX_VISION_SQUARE_MM_MIN to _MAX; 0 (the
+     *  default) when it is not known: the board is then measured in
+     *  squares, and so is the result (HX_VISION_LENGTH_SQUARES) */
     double square_mm;
     /** stereoRectify's free scaling: 0 keeps only valid pixels (zoomed in),
      *  1 keeps every source pixel (black borders), -1 OpenCV's default.
@@ -107,6 +109,14 @@ typedef struct hx_vision_calib_config {
      *  (CALIB_FIX_INTRINSIC) instead of refining them jointly
      *  (CALIB_USE_INTRINSIC_GUESS, the default 0). */
     int fix_intrinsic;
+    /** Bounds on the result, px: a calibration whose RMS reprojection error
+     *  or mean epipolar error (hx_vision_epipolar_error) is above them is
+     *  refused.  Default 1 px each: good corners on real images give about
+     *  0.2 and 0.1 px (OpenCV's 13 sample pairs), rendered boards less, and
+     *  images paired wrongly or a board of the wrong size give several px
+     *  or more. */
+    double max_rms_px;
+    double max_epipolar_px;
     /** Called with a line of progress ("left07.jpg: board not found, pair
      *  skipped"); NULL for silence. */
     void (*note)(void *ctx, const char *line);
@@ -117,6 +127,12 @@ hx_vision_calib_config hx_vision_calib_default_config(void);
 
 /** The least number of usable pairs hx_vision_calibrate_stereo() accepts. */
 #define HX_VISION_MIN_PAIRS 3
+
+/** The range of hx_vision_calib_config.square_mm when the size is known, mm:
+ *  a 10 um to a 10 m square, the lengths a float board model carries with
+ *  room to spare on either side. */
+#define HX_VISION_SQUARE_MM_MIN 0.01
+#define HX_VISION_SQUARE_MM_MAX 10000.0
 
 /**
  * @brief Find the inner checkerboard corners in one image file.
@@ -145,15 +161,23 @@ int hx_vision_find_board(const char *path, int cols, int rows, float *corners_px
  * CALIB_USE_INTRINSIC_GUESS (or CALIB_FIX_INTRINSIC, cfg->fix_intrinsic)
  * and CALIB_FIX_K3, then stereoRectify with CALIB_ZERO_DISPARITY and
  * cfg->alpha.  epipolar_px is computed on the lens-corrected corners.
- * An unreadable image, images of different sizes, or fewer than
- * HX_VISION_MIN_PAIRS usable pairs are errors.
+ * An image listed twice (the same file by device and inode, in either
+ * list: one view counted twice, or one camera's image given as the
+ * other's), an unreadable image, images of different sizes, or fewer than
+ * HX_VISION_MIN_PAIRS usable pairs are errors; the names are all checked
+ * before any image is decoded.  The result is refused when its RMS
+ * reprojection error or epipolar error is above cfg's bound, or a camera
+ * matrix has a focal length that is not a positive number or a principal
+ * point outside the image (err names the measure, its value and the bound).
  * @retval HX_OK        out written
- * @retval HX_EINVAL    bad arguments or settings
+ * @retval HX_EINVAL    bad arguments or settings, or an image listed twice
+ *                      (err names it and both places)
  * @retval HX_CALIB_EIO an image cannot be read (err names it)
  * @retval HX_CALIB_ESIZE the images do not all have the same size
  * @retval HX_CALIB_ENOBOARD fewer than HX_VISION_MIN_PAIRS pairs show the board
  * @retval HX_EDEGENERATE OpenCV failed to calibrate (err has its message), or
  *                       the result is no horizontal rectified rig
+ * @retval HX_CALIB_EREFUSED the result fails a check above
  * @retval HX_ENOSPC    out of memory
  */
 int hx_vision_calibrate_stereo(const hx_vision_calib_config *cfg,
@@ -228,7 +252,11 @@ int hx_vision_calib_write(hx_host_out *o, const hx_vision_calib *calib, char *er
  * Required: image_width image_height K1 D1 K2 D2 R T E F R1 R2 P1 P2 Q, each
  * matrix of the shape hx_vision_calib_save() writes (D1, D2 a row or a
  * column of 4, 5, 8, 12 or 14).  Optional: rms_px and epipolar_px (NaN when
- * absent), square_mm (1), and length_unit, "mm" or "squares".  A file
+ * absent), square_mm (1), and length_unit, "mm" or "squares".  Every matrix
+ * entry and number must be finite (rms_px and epipolar_px may be .nan,
+ * unknown, else >= 0), the image size whole numbers of px from 1 to 999999,
+ * square_mm positive, and each camera matrix a camera's: focal lengths
+ * positive, the principal point inside the image.  A file
  * without length_unit (hx-calib before it wrote one, when "--square-mm 1"
  * stood for an unknown square size) is taken as in squares if its
  * square_mm is 1 or absent, as in mm otherwise.
@@ -238,6 +266,8 @@ int hx_vision_calib_write(hx_host_out *o, const hx_vision_calib *calib, char *er
  *                       not of its kind (err names the file and the key)
  * @retval HX_CALIB_EKEY a key is missing (err names the file and the key)
  * @retval HX_CALIB_ESIZE a matrix has the wrong size (err names it)
+ * @retval HX_CALIB_EVALUE a number is out of its range (err names the file,
+ *                       the key and, in a matrix, the entry)
  * @retval HX_EDEGENERATE P1/P2 do not describe a usable rectified rig
  */
 int hx_vision_calib_load(const char *path, hx_vision_calib *out,

@@ -1,7 +1,10 @@
 // The OpenCV calls of the stereo calibration (calib.h, calib_cv.h): corner
 // detection, calibrateCamera/stereoCalibrate/stereoRectify, undistortPoints,
 // FileStorage, and the synthetic board renderer.  Nothing here decides
-// anything; calib.c does.
+// anything about a calibration; calib.c does.  The reader only refuses
+// what no calibration file holds (a number that is not finite, an image
+// size that is no whole number of px, a square that is not positive, a
+// negative error), since only it still sees each value as the file has it.
 #include "calib_cv.h"
 
 #include "hexavis/status.h"
@@ -21,6 +24,8 @@
 #include <string>
 #include <vector>
 
+#include <sys/stat.h>
+
 namespace {
 
 void say(char *err, size_t err_size, const char *fmt, ...)
@@ -33,6 +38,11 @@ void say(char *err, size_t err_size, const char *fmt, ...)
     va_end(ap);
 }
 
+// Whether path is a file with something in it to read.  A directory opens
+// (and an empty file reads) without an error, and OpenCV would then fail
+// with an internal assertion ("buf in function 'open'") or "not an image".
+// Only a character device (/dev/null) is read to see if it is empty: a
+// FIFO's byte would be lost to the reader after this one.
 bool readable(const char *path, char *err, size_t err_size)
 {
     std::FILE *f = std::fopen(path, "rb");
@@ -40,8 +50,32 @@ bool readable(const char *path, char *err, size_t err_size)
         say(err, err_size, "%s: cannot read: %s", path, std::strerror(errno));
         return false;
     }
+    struct stat st;
+    const char *bad = nullptr;
+    if (fstat(fileno(f), &st) != 0)
+        bad = std::strerror(errno);
+    else if (S_ISDIR(st.st_mode))
+        bad = "is a directory, not a file";
+    else if (S_ISREG(st.st_mode) ? st.st_size == 0 : S_ISCHR(st.st_mode) && getc(f) == EOF)
+        bad = "is empty";
     std::fclose(f);
-    return true;
+    if (bad != nullptr)
+        say(err, err_size, "%s: %s", path, bad);
+    return bad == nullptr;
+}
+
+// Why FileStorage could not open path, for the user: its parser's
+// "FILE(LINE): what" (in the exception's func in OpenCV 4.6, in err in
+// others), else only that it is no FileStorage text (OpenCV's own words for
+// that are "Input file is invalid" and the like).
+void say_not_storage(const cv::Exception &e, const char *path, const char *what, char *err,
+                     size_t err_size)
+{
+    if (e.code == cv::Error::StsParseError)
+        say(err, err_size, "%s: not a valid %s (YAML, XML or JSON): %s", path, what,
+            (e.func.find(path) != std::string::npos ? e.func : e.err).c_str());
+    else
+        say(err, err_size, "%s: not a %s (OpenCV FileStorage YAML, XML or JSON)", path, what);
 }
 
 cv::Mat mat_of(const double *a, int rows, int cols)
@@ -256,6 +290,32 @@ extern "C" int hx_calib_cv_yaml(const hx_vision_calib *c, char **text, char *err
 
 namespace {
 
+// v for a message: a NaN without the sign OpenCV's ".nan" reads with ("-nan").
+double shown(double v)
+{
+    return std::isnan(v) ? std::fabs(v) : v;
+}
+
+// HX_OK when the n entries read into a are finite, else HX_CALIB_EVALUE
+// naming the first that is not: [row][col] of a matrix of cols columns, or
+// [i] of a vector (cols 0).
+int check_finite(const char *path, const char *key, const double *a, int n, int cols, char *err,
+                 size_t err_size)
+{
+    for (int i = 0; i < n; i++)
+        if (!std::isfinite(a[i])) {
+            char entry[32];
+            if (cols > 0)
+                std::snprintf(entry, sizeof entry, "[%d][%d]", i / cols, i % cols);
+            else
+                std::snprintf(entry, sizeof entry, "[%d]", i);
+            say(err, err_size, "%s: key '%s' entry %s is %g, not a finite number", path, key,
+                entry, shown(a[i]));
+            return HX_CALIB_EVALUE;
+        }
+    return HX_OK;
+}
+
 // The matrix under key into m: HX_OK, or why not in err.
 int read_node(const cv::FileStorage &fs, const char *path, const char *key, cv::Mat &m,
               char *err, size_t err_size)
@@ -290,7 +350,7 @@ int read_mat(const cv::FileStorage &fs, const char *path, const char *key, int r
         return HX_CALIB_ESIZE;
     }
     copy_out(m, a, rows * cols);
-    return HX_OK;
+    return check_finite(path, key, a, rows * cols, cols, err, err_size);
 }
 
 // Distortion coefficients, a row or a column of a length one of OpenCV's
@@ -314,6 +374,9 @@ int read_dist(const cv::FileStorage &fs, const char *path, const char *key, doub
         return HX_CALIB_ESIZE;
     }
     copy_out(m, a, n);
+    rc = check_finite(path, key, a, n, 0, err, err_size);
+    if (rc != HX_OK)
+        return rc;
     *count = n;
     return HX_OK;
 }
@@ -336,6 +399,28 @@ int read_num(const cv::FileStorage &fs, const char *path, const char *key, bool 
     return HX_OK;
 }
 
+// HX_OK when v is good, else HX_CALIB_EVALUE with "FILE: key 'KEY' is V: must".
+int check_num(const char *path, const char *key, double v, bool good, const char *must,
+              char *err, size_t err_size)
+{
+    if (good)
+        return HX_OK;
+    say(err, err_size, "%s: key '%s' is %g: %s", path, key, shown(v), must);
+    return HX_CALIB_EVALUE;
+}
+
+// Whole px, as the images were: 640.9 is no size, and would be cut to 640.
+bool image_size(double v)
+{
+    return v >= 1.0 && v < 1e6 && v == std::floor(v);
+}
+
+// A fit error: NaN (unknown, as in hx-render's sets), else a distance.
+bool fit_px(double v)
+{
+    return std::isnan(v) || (v >= 0.0 && std::isfinite(v));
+}
+
 } // namespace
 
 extern "C" int hx_calib_cv_read(const char *path, hx_vision_calib *c, bool *unit_given,
@@ -350,7 +435,7 @@ extern "C" int hx_calib_cv_read(const char *path, hx_vision_calib *c, bool *unit
             return HX_CALIB_EIO;
         }
     } catch (const cv::Exception &e) {
-        say(err, err_size, "%s: not a FileStorage file: %s", path, e.what());
+        say_not_storage(e, path, "calibration file", err, err_size);
         return HX_CALIB_EIO;
     }
     double w = 0.0, h = 0.0;
@@ -376,7 +461,23 @@ extern "C" int hx_calib_cv_read(const char *path, hx_vision_calib *c, bool *unit
         (rc = read_mat(fs, path, "R2", 3, 3, c->Rr[1], err, err_size)) != HX_OK ||
         (rc = read_mat(fs, path, "P1", 3, 4, c->P[0], err, err_size)) != HX_OK ||
         (rc = read_mat(fs, path, "P2", 3, 4, c->P[1], err, err_size)) != HX_OK ||
-        (rc = read_mat(fs, path, "Q", 4, 4, c->Q, err, err_size)) != HX_OK)
+        (rc = read_mat(fs, path, "Q", 4, 4, c->Q, err, err_size)) != HX_OK ||
+        (rc = check_num(path, "image_width", w, image_size(w),
+                        "the width must be a whole number of px, 1 to 999999", err,
+                        err_size)) != HX_OK ||
+        (rc = check_num(path, "image_height", h, image_size(h),
+                        "the height must be a whole number of px, 1 to 999999", err,
+                        err_size)) != HX_OK ||
+        (rc = check_num(path, "square_mm", c->square_mm,
+                        c->square_mm > 0.0 && std::isfinite(c->square_mm),
+                        "a square's side must be a positive number of mm", err, err_size)) !=
+            HX_OK ||
+        (rc = check_num(path, "rms_px", c->rms_px, fit_px(c->rms_px),
+                        "an error must be >= 0 px, or .nan when unknown", err, err_size)) !=
+            HX_OK ||
+        (rc = check_num(path, "epipolar_px", c->epipolar_px, fit_px(c->epipolar_px),
+                        "an error must be >= 0 px, or .nan when unknown", err, err_size)) !=
+            HX_OK)
         return rc;
     cv::FileNode unit = fs["length_unit"];
     *unit_given = !unit.empty() && !unit.isNone();
@@ -393,11 +494,6 @@ extern "C" int hx_calib_cv_read(const char *path, hx_vision_calib *c, bool *unit
     for (int s = 0; s < 2; s++)
         for (int i = c->n_dist[s]; i < HX_VISION_MAX_DIST; i++)
             c->D[s][i] = 0.0;
-    if (!(w >= 1.0 && h >= 1.0 && w < 1e6 && h < 1e6)) {
-        say(err, err_size, "%s: image_width/image_height %g x %g is not an image size", path,
-            w, h);
-        return HX_CALIB_ESIZE;
-    }
     c->image_width = (int)w;
     c->image_height = (int)h;
     return HX_OK;
@@ -491,10 +587,19 @@ extern "C" int hx_vision_read_imagelist(const char *path, char ***names, size_t 
             say(err, err_size, "%s: key 'imagelist' is missing or not a sequence", path);
             return HX_CALIB_EKEY;
         }
-        for (cv::FileNodeIterator it = node.begin(); it != node.end(); ++it)
-            list.push_back((std::string)*it);
+        // A number reads as "" (and would be named as the image ""), so
+        // every entry must be a string, and not an empty one.
+        for (cv::FileNodeIterator it = node.begin(); it != node.end(); ++it) {
+            const std::string name = (*it).isString() ? (std::string)*it : std::string();
+            if (name.empty()) {
+                say(err, err_size, "%s: key 'imagelist' entry [%zu] is %s, not a file name",
+                    path, list.size(), (*it).isString() ? "''" : "not a string");
+                return HX_CALIB_EIO;
+            }
+            list.push_back(name);
+        }
     } catch (const cv::Exception &e) {
-        say(err, err_size, "%s: not an OpenCV image list: %s", path, e.what());
+        say_not_storage(e, path, "image list", err, err_size);
         return HX_CALIB_EIO;
     }
     char **out = static_cast<char **>(std::calloc(list.size() + 1, sizeof *out));

@@ -561,24 +561,26 @@ static void errors_name_their_cause(void **state)
     assert_non_null(strstr(err, "/nonexistent/left01.jpg"));
     assert_non_null(strstr(err, "No such file"));
 
+    /* a file that is no image, as a left image beside a real right one (an
+     * image may be listed only once) */
+    const real_data *d = get_real();
     char junk[256];
     tmp_path(junk, sizeof junk, "junk.jpg");
     FILE *f = fopen(junk, "w");
     assert_non_null(f);
     fputs("this is not a JPEG\n", f);
     fclose(f);
-    const char *l[3] = {junk, junk, junk}, *r[3] = {junk, junk, junk};
+    const char *l[1] = {junk}, *r[1] = {d->right[0]};
     hx_vision_calib_config cfg = hx_vision_calib_default_config();
     hx_vision_calib c;
     err[0] = '\0';
-    assert_int_equal(hx_vision_calibrate_stereo(&cfg, l, r, 3, &c, NULL, err, sizeof err),
+    assert_int_equal(hx_vision_calibrate_stereo(&cfg, l, r, 1, &c, NULL, err, sizeof err),
                      HX_CALIB_EIO);
     assert_non_null(strstr(err, junk));
     assert_non_null(strstr(err, "not an image"));
     remove(junk);
 
     /* A board of the wrong size is not found in any real image. */
-    const real_data *d = get_real();
     const char *rl[3] = {d->left[0], d->left[1], d->left[2]};
     const char *rr[3] = {d->right[0], d->right[1], d->right[2]};
     cfg.board_cols = 10;
@@ -899,6 +901,235 @@ static void length_unit(void **state)
     remove(alt);
 }
 
+/*
+ * An image listed twice is an error naming it and both places, before any
+ * image is decoded: the same pair three times fits a baseline three times
+ * too long with a small RMS, so a repeat must not count as another view.
+ * The same file under another name (a "./" in it, a doubled "/") is the same.
+ */
+static void repeated_image_refused(void **state)
+{
+    (void)state;
+    const real_data *d = get_real();
+    const char *dir = data_dir();
+    char other[4096];
+    snprintf(other, sizeof other, "%s/./right%s.jpg", dir, real_names[0]);
+    hx_vision_calib_config cfg = hx_vision_calib_default_config();
+    hx_vision_calib c;
+    char err[1024] = "";
+    /* pair 3 repeats pair 1's left image */
+    const char *l1[3] = {d->left[0], d->left[1], d->left[0]};
+    const char *r1[3] = {d->right[0], d->right[1], d->right[2]};
+    assert_int_equal(hx_vision_calibrate_stereo(&cfg, l1, r1, 3, &c, NULL, err, sizeof err),
+                     HX_EINVAL);
+    hx_assert_contains(err, d->left[0]);
+    hx_assert_contains(err, "listed twice");
+    hx_assert_contains(err, "pair 1");
+    hx_assert_contains(err, "pair 3");
+    /* pair 3's right image is pair 1's under another name */
+    const char *l2[3] = {d->left[0], d->left[1], d->left[2]};
+    const char *r2[3] = {d->right[0], d->right[1], other};
+    err[0] = '\0';
+    assert_int_equal(hx_vision_calibrate_stereo(&cfg, l2, r2, 3, &c, NULL, err, sizeof err),
+                     HX_EINVAL);
+    hx_assert_contains(err, other);
+    hx_assert_contains(err, "listed twice");
+    /* one camera's image as the other's */
+    const char *r3[3] = {d->right[0], d->left[1], d->right[2]};
+    err[0] = '\0';
+    assert_int_equal(hx_vision_calibrate_stereo(&cfg, l2, r3, 3, &c, NULL, err, sizeof err),
+                     HX_EINVAL);
+    hx_assert_contains(err, d->left[1]);
+    hx_assert_contains(err, "listed twice");
+}
+
+/*
+ * Results that are no calibration are refused, naming the measure and the
+ * bound: the real images paired left i with right i+1 (views of different
+ * board poses), and correct pairs held to bounds below anything real
+ * corners give (OpenCV's sample reports 0.4-0.5 px RMS on these images, see
+ * real_rms_and_epipolar; 0.01 px is a twentieth of the best seen).
+ */
+static void implausible_result_refused(void **state)
+{
+    (void)state;
+    const real_data *d = get_real();
+    enum { N = 5 };
+    const char *l[N], *r[N];
+    for (int i = 0; i < N; i++) {
+        l[i] = d->left[i];
+        r[i] = d->right[i + 1];
+    }
+    hx_vision_calib_config cfg = hx_vision_calib_default_config();
+    hx_vision_calib c;
+    char err[1024] = "";
+    assert_int_equal(hx_vision_calibrate_stereo(&cfg, l, r, N, &c, NULL, err, sizeof err),
+                     HX_CALIB_EREFUSED);
+    hx_assert_contains(err, "calibration refused");
+
+    for (int i = 0; i < N; i++)
+        r[i] = d->right[i];
+    cfg.max_rms_px = 0.01;
+    err[0] = '\0';
+    assert_int_equal(hx_vision_calibrate_stereo(&cfg, l, r, N, &c, NULL, err, sizeof err),
+                     HX_CALIB_EREFUSED);
+    hx_assert_contains(err, "RMS reprojection error");
+    hx_assert_contains(err, "bound of 0.01 px");
+    cfg = hx_vision_calib_default_config();
+    cfg.max_epipolar_px = 0.01;
+    err[0] = '\0';
+    assert_int_equal(hx_vision_calibrate_stereo(&cfg, l, r, N, &c, NULL, err, sizeof err),
+                     HX_CALIB_EREFUSED);
+    hx_assert_contains(err, "epipolar error");
+    hx_assert_contains(err, "bound of 0.01 px");
+
+    /* settings out of range are refused before any image is read */
+    cfg = hx_vision_calib_default_config();
+    cfg.max_rms_px = 0.0;
+    assert_int_equal(hx_vision_calibrate_stereo(&cfg, l, r, N, &c, NULL, err, sizeof err),
+                     HX_EINVAL);
+    cfg = hx_vision_calib_default_config();
+    cfg.square_mm = 1e300; /* overflows the float board model */
+    assert_int_equal(hx_vision_calibrate_stereo(&cfg, l, r, N, &c, NULL, err, sizeof err),
+                     HX_EINVAL);
+    cfg.square_mm = 1e-320;
+    assert_int_equal(hx_vision_calibrate_stereo(&cfg, l, r, N, &c, NULL, err, sizeof err),
+                     HX_EINVAL);
+}
+
+/* Load path with c saved: HX_CALIB_EVALUE and a message naming the file and
+ * each of the parts. */
+static void assert_load_refused(const char *path, const char *part1, const char *part2)
+{
+    hx_vision_calib back;
+    char err[512] = "";
+    assert_int_equal(hx_vision_calib_load(path, &back, err, sizeof err), HX_CALIB_EVALUE);
+    hx_assert_contains(err, path);
+    hx_assert_contains(err, part1);
+    hx_assert_contains(err, part2);
+}
+
+static void save_refused(const hx_vision_calib *c, const char *path, const char *part1,
+                         const char *part2)
+{
+    char err[512] = "";
+    assert_int_equal(hx_vision_calib_save(path, c, err, sizeof err), HX_OK);
+    assert_load_refused(path, part1, part2);
+}
+
+/*
+ * Values no calibration has are refused at load, naming the file, the key
+ * and the entry, rather than failing every frame later: a non-finite entry
+ * of any matrix, a focal length that is not positive, a principal point
+ * outside the image, a square size that is not positive, an image size
+ * that is not a whole number.  rms_px and epipolar_px of .nan (unknown,
+ * hx-render's sets) still load.
+ */
+static void nonsense_values_refused(void **state)
+{
+    (void)state;
+    const hx_vision_calib good = get_real()->loaded;
+    char path[256], alt[256], err[512] = "";
+    tmp_path(path, sizeof path, "bad-value.yaml");
+    tmp_path(alt, sizeof alt, "bad-value-alt.yaml");
+    hx_vision_calib c = good;
+    c.K[0][0] = NAN;
+    save_refused(&c, path, "key 'K1' entry [0][0]", "not a finite number");
+    c = good;
+    c.D[0][1] = NAN;
+    save_refused(&c, path, "key 'D1' entry [1]", "not a finite number");
+    c = good;
+    c.D[0][0] = INFINITY;
+    save_refused(&c, path, "key 'D1' entry [0]", "not a finite number");
+    c = good;
+    c.Rr[0][4] = NAN;
+    save_refused(&c, path, "key 'R1' entry [1][1]", "not a finite number");
+    c = good;
+    c.Q[15] = -INFINITY;
+    save_refused(&c, path, "key 'Q' entry [3][3]", "not a finite number");
+    c = good;
+    c.K[0][0] = 0.0;
+    save_refused(&c, path, "key 'K1' entry [0][0] (fx)", "not a positive focal length");
+    c = good;
+    c.K[1][4] = -500.0;
+    save_refused(&c, path, "key 'K2' entry [1][1] (fy)", "not a positive focal length");
+    c = good;
+    c.K[1][2] = 934.0; /* the image is 640 px wide */
+    save_refused(&c, path, "key 'K2' entry [0][2] (cx)", "outside the 640x480 image");
+    c = good;
+    c.square_mm = NAN;
+    save_refused(&c, path, "key 'square_mm'", "positive");
+    c.square_mm = -5.0;
+    save_refused(&c, path, "key 'square_mm'", "positive");
+    c = good;
+    c.rms_px = INFINITY;
+    save_refused(&c, path, "key 'rms_px'", ">= 0");
+
+    c = good;
+    assert_int_equal(hx_vision_calib_save(path, &c, err, sizeof err), HX_OK);
+    rewrite_key(path, alt, "image_width", "image_width: 640.9");
+    assert_load_refused(alt, "key 'image_width'", "whole number");
+    rewrite_key(path, alt, "image_height", "image_height: 0");
+    assert_load_refused(alt, "key 'image_height'", "whole number");
+
+    /* unknown errors, as hx-render writes them */
+    c.rms_px = NAN;
+    c.epipolar_px = NAN;
+    assert_int_equal(hx_vision_calib_save(path, &c, err, sizeof err), HX_OK);
+    hx_vision_calib back;
+    assert_int_equal(hx_vision_calib_load(path, &back, err, sizeof err), HX_OK);
+    assert_true(isnan(back.rms_px) && isnan(back.epipolar_px));
+    remove(path);
+    remove(alt);
+}
+
+/*
+ * Files that are not a calibration or an image list are named with the
+ * cause, not OpenCV's internal assertion: a directory, an empty file,
+ * /dev/null, text that is no YAML; and an image list whose entries are
+ * numbers (read as "" they were named as the image "").
+ */
+static void unreadable_files_named(void **state)
+{
+    (void)state;
+    hx_vision_calib c;
+    char err[1024] = "", path[256];
+    assert_int_equal(hx_vision_calib_load("/tmp", &c, err, sizeof err), HX_CALIB_EIO);
+    assert_string_equal(err, "/tmp: is a directory, not a file");
+    assert_int_equal(hx_vision_calib_load("/dev/null", &c, err, sizeof err), HX_CALIB_EIO);
+    assert_string_equal(err, "/dev/null: is empty");
+    tmp_path(path, sizeof path, "empty.yaml");
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    assert_int_equal(fclose(f), 0);
+    assert_int_equal(hx_vision_calib_load(path, &c, err, sizeof err), HX_CALIB_EIO);
+    hx_assert_contains(err, path);
+    hx_assert_contains(err, "is empty");
+    f = fopen(path, "w");
+    assert_non_null(f);
+    fputs("hello\n", f);
+    assert_int_equal(fclose(f), 0);
+    assert_int_equal(hx_vision_calib_load(path, &c, err, sizeof err), HX_CALIB_EIO);
+    hx_assert_contains(err, path);
+    hx_assert_contains(err, "not a calibration file");
+    assert_null(strstr(err, "OpenCV("));
+
+    f = fopen(path, "w");
+    assert_non_null(f);
+    fputs("%YAML:1.0\n---\nimagelist:\n  - left01.jpg\n  - 7\n", f);
+    assert_int_equal(fclose(f), 0);
+    char **names = NULL;
+    size_t n = 0;
+    assert_int_equal(hx_vision_read_imagelist(path, &names, &n, err, sizeof err), HX_CALIB_EIO);
+    hx_assert_contains(err, path);
+    hx_assert_contains(err, "key 'imagelist' entry [1]");
+    assert_null(names);
+    assert_int_equal(hx_vision_read_imagelist("/tmp", &names, &n, err, sizeof err),
+                     HX_CALIB_EIO);
+    assert_string_equal(err, "/tmp: is a directory, not a file");
+    remove(path);
+}
+
 static const struct CMUnitTest tests[] = {
     cmocka_unit_test(epipolar_error_hand_worked),
     cmocka_unit_test(rig_from_projections),
@@ -912,6 +1143,10 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(errors_name_their_cause),
     cmocka_unit_test(distortion_count_checked),
     cmocka_unit_test(length_unit),
+    cmocka_unit_test(repeated_image_refused),
+    cmocka_unit_test(implausible_result_refused),
+    cmocka_unit_test(nonsense_values_refused),
+    cmocka_unit_test(unreadable_files_named),
     cmocka_unit_test(robot_from_cam_recovered),
 };
 

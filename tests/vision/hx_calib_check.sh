@@ -4,8 +4,11 @@
 # ../shared/data/opencv-stereo-chessboard beside the checkout): the three ways of naming the
 # pairs give the same calibration, the printed errors are within their
 # bounds (see tests/unit/test_vision_calib.c for why), errors name their
-# cause and exit non-zero without leaving a file, and the robot mode
-# recovers a transform worked by hand.  Last line "hx-calib: N passed, M failed".
+# cause and exit non-zero without leaving a file (views paired wrongly, a
+# wrong board, an image listed twice, bad option values, an --out that
+# cannot be written, files that are no list or calibration, calibrations
+# with values no camera has), and the robot mode recovers a transform
+# worked by hand.  Last line "hx-calib: N passed, M failed".
 #
 #   tests/vision/hx_calib_check.sh [BUILD_DIR]      (default build/release)
 set -uo pipefail
@@ -165,6 +168,129 @@ check "show > /dev/full: exit 1 and says so (exit $rc): $err" \
 err=$( (trap '' XFSZ; ulimit -f 0; exec "$CAL" robot --pairs "$TMP/pts.csv" >"$TMP/robot.out") 2>&1); rc=$?
 check "robot > a file that cannot grow: exit 1 (exit $rc): $err" \
     test $rc -eq 1 -a -n "$(grep "standard output" <<<"$err")"
+# ---- Nonsense refused -------------------------------------------------------
+# Each run below must fail before it writes anything: the old --out file
+# (a copy of glob.yaml) stays byte for byte, and a new name is not created.
+cp "$TMP/glob.yaml" "$TMP/old.yaml"
+kept() { cmp -s "$TMP/glob.yaml" "$TMP/old.yaml"; }
+# refused RC WANT ERR: exit 1, WANT in the message, the old file kept
+refused() { [ "$1" -eq 1 ] && grep -qF -e "$2" <<<"$3" && kept; }
+# usage RC OPT ERR: exit 2, OPT named, nothing written
+usage() { [ "$1" -eq 2 ] && grep -qF -e "$2" <<<"$3" && kept && [ ! -e "$TMP/new.yaml" ]; }
+
+# Views paired wrongly (left i with right i+1: different board poses) and a
+# board of the wrong size fit something, but nothing a calibration can be.
+ns=(01 02 03 04 05 06 07 08 09 11 12 13 14)
+for i in "${!ns[@]}"; do echo "$D/left${ns[i]}.jpg $D/right${ns[(i + 1) % 13]}.jpg"; done >"$TMP/mispaired.txt"
+err=$("$CAL" --board 9x6 --squares --list "$TMP/mispaired.txt" --out "$TMP/old.yaml" 2>&1 >/dev/null); rc=$?
+check "mispaired views: refused, exit 1, the old file kept (exit $rc): $err" refused $rc "calibration refused" "$err"
+err=$("$CAL" --board 7x6 --squares --left "$D/left*.jpg" --right "$D/right*.jpg" --out "$TMP/old.yaml" 2>&1 >/dev/null); rc=$?
+check "--board 7x6 on a 9x6 board: refused, exit 1, the old file kept (exit $rc): $err" refused $rc "calibration refused" "$err"
+# Bounds below anything real corners give (about 0.2 px RMS, 0.1 px epipolar
+# here): the measure, the bound and its option named.
+L3=(--left "$D/left0[1-3].jpg" --right "$D/right0[1-3].jpg")
+err=$("$CAL" --board 9x6 --squares "${L3[@]}" --max-rms-px 0.01 --out "$TMP/old.yaml" 2>&1 >/dev/null); rc=$?
+check "--max-rms-px 0.01: refused naming the RMS error, the bound and the option (exit $rc): $err" \
+    bash -c '[ "$1" -eq 1 ] && grep -Eq "RMS reprojection error [0-9.e+-]+ px .*bound of 0.01 px.*--max-rms-px" <<<"$2"' _ $rc "$err"
+check "--max-rms-px 0.01: the old file kept" kept
+err=$("$CAL" --board 9x6 --squares "${L3[@]}" --max-epipolar-px 0.01 --out "$TMP/old.yaml" 2>&1 >/dev/null); rc=$?
+check "--max-epipolar-px 0.01: refused naming the epipolar error, the bound and the option (exit $rc): $err" \
+    bash -c '[ "$1" -eq 1 ] && grep -Eq "epipolar error [0-9.e+-]+ px .*bound of 0.01 px.*--max-epipolar-px" <<<"$2"' _ $rc "$err"
+check "--max-epipolar-px 0.01: the old file kept" kept
+out=$("$CAL" --help)
+check "--help documents --max-rms-px and --max-epipolar-px with their defaults" \
+    bash -c 'grep -q -e "--max-rms-px E .*above" <<<"$1" && grep -q "(default 1;" <<<"$1" && grep -q -e "--max-epipolar-px E .*(default 1 px" <<<"$1"' _ "$out"
+
+# An image listed twice, under any name: an error naming it, exit 1 (the
+# same pair three times would fit a baseline three times too long).
+for spec in "left01 right01 left01 right01 left01 right01|01.jpg" \
+            "left01 right01 left02 right02 ./left01 right03|left01.jpg" \
+            "left01 right01 left02 right02 left03 .//right01|right01.jpg" \
+            "left01 right01 left02 right02 left03 left01|left01.jpg"; do
+    IFS='|' read -r names want <<<"$spec"
+    printf "$D/%s.jpg $D/%s.jpg\n" $names >"$TMP/twice.txt"
+    err=$("$CAL" --board 9x6 --squares --list "$TMP/twice.txt" --out "$TMP/old.yaml" 2>&1 >/dev/null); rc=$?
+    check "pairs $names: '$want' named as listed twice, exit 1, the old file kept (exit $rc): $err" \
+        bash -c '[ "$1" -eq 1 ] && grep -qF -e "$2: listed twice" <<<"$3" && cmp -s "$4" "$5"' _ $rc "$want" "$err" "$TMP/glob.yaml" "$TMP/old.yaml"
+done
+
+# Bad values on the command line: exit 2 naming the option, found before any
+# image is read (the list names a missing one, which would be exit 1).
+for spec in "--square-mm|1e-320" "--square-mm|1e300" "--square-mm|0x10" "--square-mm|+25" "--square-mm|nan" \
+            "--board| 9x6" "--board|9x 6" "--board|+9x6" "--max-rms-px|0" "--max-epipolar-px|-1" "--out|"; do
+    IFS='|' read -r opt val <<<"$spec"
+    args=(--board 9x6 --square-mm 25 --list "$TMP/list-missing.txt" --out "$TMP/new.yaml")
+    case $opt in
+        --board) args[1]=$val ;;
+        --square-mm) args[3]=$val ;;
+        --out) args[7]=$val ;;
+        *) args+=("$opt" "$val") ;;
+    esac
+    err=$("$CAL" "${args[@]}" 2>&1 >/dev/null); rc=$?
+    check "$opt '$val': exit 2, $opt named, nothing written (exit $rc): $err" usage $rc "$opt" "$err"
+done
+err=$("$CAL" --board 9x6 --squares --square-mm 25 --list "$D/stereo_calib.xml" --out "$TMP/new.yaml" 2>&1); rc=$?
+check "--squares with --square-mm: exit 2, said to exclude each other (exit $rc): $err" usage $rc "exclude each other" "$err"
+# An --out that cannot be written is found before any image is read (the
+# list names a missing image: its error would come first otherwise).
+mkdir -p "$TMP/adir"
+for o in "$TMP/no-such-folder/c.yaml" "$TMP/adir"; do
+    err=$("$CAL" --board 9x6 --squares --list "$TMP/list-missing.txt" --out "$o" 2>&1 >/dev/null); rc=$?
+    check "--out $o: exit 1, --out named before any image is read (exit $rc): $err" \
+        test $rc -eq 1 -a -n "$(grep -F -e "--out $o" <<<"$err")" -a -z "$(grep missing.jpg <<<"$err")"
+done
+err=$("$CAL" robot --pairs "$TMP/pts.csv" --out "" 2>&1); rc=$?
+check "robot --out '': exit 2, --out named (exit $rc): $err" test $rc -eq 2 -a -n "$(grep -F -e "--out" <<<"$err")"
+err=$("$CAL" robot --pairs "$TMP/pts.csv" --out "$TMP/adir" 2>&1 >/dev/null); rc=$?
+check "robot --out DIR: exit 1, --out named (exit $rc): $err" test $rc -eq 1 -a -n "$(grep -F -e "--out $TMP/adir" <<<"$err")"
+
+# Files that are not what they should be: named with the cause, never
+# OpenCV's internal wording.
+: >"$TMP/zero"
+mkdir -p "$TMP/dir.xml"
+printf '%%YAML:1.0\n---\nimagelist:\n  - left01.jpg\n  - 7\n' >"$TMP/numbers.yaml"
+echo "not yaml" >"$TMP/text.yaml"
+for spec in "--list|$TMP/adir|directory" "--list|$TMP/dir.xml|directory" "--list|$TMP/zero|empty" \
+            "--list|$TMP/numbers.yaml|'imagelist' entry [1]" "show|$TMP/adir|directory" "show|$TMP/zero|empty" \
+            "show|/dev/null|empty" "show|$TMP/text.yaml|not a calibration file" "robot|$TMP/adir|directory" \
+            "robot|$TMP/zero|empty"; do
+    IFS='|' read -r how f want <<<"$spec"
+    case $how in
+        --list) err=$("$CAL" --board 9x6 --squares --list "$f" --out "$TMP/new.yaml" 2>&1 >/dev/null); rc=$? ;;
+        show) err=$("$CAL" show "$f" 2>&1 >/dev/null); rc=$? ;;
+        robot) err=$("$CAL" robot --pairs "$f" 2>&1 >/dev/null); rc=$? ;;
+    esac
+    check "$how $f: exit 1, '$f: ...$want' said, no OpenCV internals (exit $rc): $err" \
+        bash -c '[ "$1" -eq 1 ] && grep -qF -e "$2: " <<<"$4" && grep -qF -e "$3" <<<"$4" && ! grep -q "OpenCV(\|Assertion" <<<"$4"' _ $rc "$f" "$want" "$err"
+done
+err=$("$POSE" --left "$D/left01.jpg" --right "$D/right01.jpg" --calib /dev/null 2>&1 >/dev/null); rc=$?
+check "hx-pose --calib /dev/null: exit 1, '/dev/null: is empty' (exit $rc): $err" test $rc -eq 1 -a -n "$(grep -F "/dev/null: is empty" <<<"$err")"
+out=$("$CAL" show <(cat "$TMP/glob.yaml")); rc=$?
+check "show of a pipe still reads it (exit $rc)" test $rc -eq 0 -a -n "$(grep baseline <<<"$out")"
+err=$("$CAL" show --bogus 2>&1); rc=$?
+check "show --bogus: exit 2, named as an unknown option (exit $rc): $err" test $rc -eq 2 -a -n "$(grep -F "unknown option '--bogus'" <<<"$err")"
+
+# A calibration file whose values no camera has: the file, the key and the
+# entry named (the first entry of a matrix, or a scalar, replaced here).
+mutate() {  # mutate KEY VALUE: glob.yaml with it, into bad.yaml
+    awk -v k="$1" -v v="$2" '
+        index($0, k ":") == 1 { if ($0 ~ /opencv-matrix/) m = 1; else $0 = k ": " v }
+        m && /^   data: \[ / { sub(/\[ [^,\]]*/, "[ " v); m = 0 }
+        { print }' "$TMP/glob.yaml" >"$TMP/bad.yaml"
+}
+for spec in "K1|.nan|key 'K1' entry [0][0]" "D1|.nan|key 'D1' entry [0]" "R1|.nan|key 'R1' entry [0][0]" \
+            "D1|.inf|key 'D1' entry [0]" "K1|0.|key 'K1' entry [0][0] (fx)" "square_mm|.nan|key 'square_mm'" \
+            "square_mm|-5.|key 'square_mm'" "image_width|640.9|key 'image_width'"; do
+    IFS='|' read -r key val want <<<"$spec"
+    mutate "$key" "$val"
+    err=$("$CAL" show "$TMP/bad.yaml" 2>&1 >/dev/null); rc=$?
+    check "show with $key = $val: exit 1, file and \"$want\" named (exit $rc): $err" \
+        test $rc -eq 1 -a -n "$(grep -F -e "$TMP/bad.yaml: $want" <<<"$err")"
+done
+
+# --help that cannot be written is an error too.
+err=$("$CAL" --help 2>&1 >/dev/full); rc=$?
+check "--help > /dev/full: exit 1, says so (exit $rc): $err" test $rc -eq 1 -a -n "$(grep "standard output" <<<"$err")"
 check "no temporary files left" test -z "$(ls -A "$TMP" | grep tmp-)"
 
 summary hx-calib

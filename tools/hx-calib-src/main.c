@@ -25,13 +25,14 @@ static void usage(FILE *f)
     fputs(
         "usage: hx-calib [stereo] --board CxR (--square-mm S | --squares) --out calib.yaml\n"
         "                (--left 'GLOB' --right 'GLOB' | --list FILE)\n"
-        "                [--alpha A] [--free-k3] [--fix-intrinsic] [--quiet]\n"
+        "                [--alpha A] [--free-k3] [--fix-intrinsic] [--max-rms-px E]\n"
+        "                [--max-epipolar-px E] [--quiet]\n"
         "       hx-calib robot --pairs points.csv [--out robot.yaml]\n"
         "       hx-calib show calib.yaml\n"
         "\n"
         "stereo: calibrate the camera pair from checkerboard image pairs.\n"
         "  --board CxR      inner corners per row x per column (OpenCV's sample: 9x6)\n"
-        "  --square-mm S    side of one square, mm: lengths in mm\n"
+        "  --square-mm S    side of one square, 0.01 to 10000 mm: lengths in mm\n"
         "  --squares        the square size is not known: lengths in board squares\n"
         "                   (length_unit: squares), for checking a rig only: hx-pose\n"
         "                   and hexa-ctl measure in mm and refuse such a file\n"
@@ -47,16 +48,26 @@ static void usage(FILE *f)
         "  --free-k3        estimate k3 as well (default: fixed at 0)\n"
         "  --fix-intrinsic  keep each camera's own calibration in stereoCalibrate\n"
         "                   (default: refine it jointly, CALIB_USE_INTRINSIC_GUESS)\n"
+        "  --max-rms-px E   refuse a calibration whose RMS reprojection error is above\n"
+        "                   E px (default 1; good corners give about 0.2, images paired\n"
+        "                   wrongly or a wrong --board several px or more)\n"
+        "  --max-epipolar-px E  the same for the mean epipolar error (default 1 px;\n"
+        "                   about 0.1 px on good pairs)\n"
         "  --out FILE       OpenCV FileStorage YAML: image_width image_height\n"
         "                   square_mm length_unit K1 D1 K2 D2 R T E F R1 R2 P1 P2 Q\n"
-        "                   rms_px epipolar_px; written to a temporary file, then\n"
-        "                   renamed, once the results are printed.  A file without\n"
-        "                   length_unit (older hx-calib, whose '--square-mm 1' meant\n"
-        "                   an unknown size) is read as in squares if its square_mm\n"
-        "                   is 1, else as in mm\n"
+        "                   rms_px epipolar_px; checked before any image is read (its\n"
+        "                   folder must exist and take a new file), written to a\n"
+        "                   temporary file, then renamed, once the results are\n"
+        "                   printed.  A file without length_unit (older hx-calib,\n"
+        "                   whose '--square-mm 1' meant an unknown size) is read as\n"
+        "                   in squares if its square_mm is 1, else as in mm\n"
         "  Pairs where either image shows no board are named and skipped; fewer\n"
-        "  than 3 usable pairs is an error.  Prints the RMS reprojection error and\n"
-        "  the mean distance of corners to their epipolar lines, px.\n"
+        "  than 3 usable pairs is an error, and so is an image listed twice (the same\n"
+        "  file under any name, as a left or a right image).  Prints the RMS\n"
+        "  reprojection error and the mean distance of corners to their epipolar\n"
+        "  lines, px.  A calibration whose errors are above their bounds, or with a\n"
+        "  focal length that is not positive or a principal point outside the image,\n"
+        "  is refused (exit 1, --out not written, an old one kept).\n"
         "\n"
         "robot: the camera->robot transform, p_robot = R p_cam + t, by a rigid fit.\n"
         "  --pairs FILE     CSV, one point per line: rx,ry,rz,cx,cy,cz in mm (robot\n"
@@ -74,6 +85,72 @@ static void usage(FILE *f)
         "result that cannot be written to standard output is one), 2 on a\n"
         "command-line error.\n",
         f);
+}
+
+/* Whether s is a plain decimal number: digits with an optional leading
+ * '-', '.' and exponent.  strtod alone also takes leading blanks, '+', hex
+ * ("0x10" is 16), inf and nan. */
+static int plain_decimal(const char *s)
+{
+    const char *p = s + (*s == '-');
+    size_t digits = strspn(p, "0123456789");
+    p += digits;
+    if (*p == '.') {
+        const size_t frac = strspn(p + 1, "0123456789");
+        digits += frac;
+        p += 1 + frac;
+    }
+    if (digits == 0)
+        return 0;
+    if (*p == 'e' || *p == 'E') {
+        p += 1 + (p[1] == '+' || p[1] == '-');
+        const size_t exp = strspn(p, "0123456789");
+        if (exp == 0)
+            return 0;
+        p += exp;
+    }
+    return *p == '\0';
+}
+
+/* The plain decimal number s (plain_decimal) into *v: 0, or -1. */
+static int parse_number(const char *s, double *v)
+{
+    if (!plain_decimal(s))
+        return -1;
+    *v = strtod(s, NULL);
+    return 0;
+}
+
+/* --board CxR, each a count of plain digits ("+9", " 9", "9 " are not):
+ * 0, or -1. */
+static int parse_board(const char *s, int *cols, int *rows)
+{
+    const size_t a = strspn(s, "0123456789");
+    if (a == 0 || a > 4 || (s[a] != 'x' && s[a] != 'X'))
+        return -1;
+    const size_t b = strspn(s + a + 1, "0123456789");
+    if (b == 0 || b > 4 || s[a + 1 + b] != '\0')
+        return -1;
+    *cols = atoi(s);
+    *rows = atoi(s + a + 1);
+    return 0;
+}
+
+/* --out FILE, before any work: "" is a usage error (2); a FILE that cannot
+ * be written (no such folder, a folder) is found now rather than after the
+ * calibration (1); 0 when it can. */
+static int check_out(const char *out)
+{
+    if (out[0] == '\0') {
+        fprintf(stderr, "hx-calib: --out '': expected a file name\n");
+        return 2;
+    }
+    char msg[2 * HX_HOST_OUT_PATH_MAX];
+    if (hx_host_out_probe(out, msg, sizeof msg) != 0) {
+        fprintf(stderr, "hx-calib: --out %s\n", msg);
+        return 1;
+    }
+    return 0;
 }
 
 static void print_note(void *ctx, const char *line)
@@ -165,11 +242,12 @@ static int pairs_from_globs(const char *lg, const char *rg, pair_list *p)
 
 /* The next line of f into buf, its newline kept: 1; 0 at the end of f; -1
  * when the line with its newline is longer than size - 1 characters (fgets
- * would split it, and the rest be read as a line of its own). */
+ * would split it, and the rest be read as a line of its own); -2 when f
+ * cannot be read, errno saying why (a directory opens, then reads EISDIR). */
 static int read_line(FILE *f, char *buf, size_t size)
 {
     if (fgets(buf, (int)size, f) == NULL)
-        return 0;
+        return ferror(f) ? -2 : 0;
     size_t n = strlen(buf);
     if (n + 1 == size && buf[n - 1] != '\n' && getc(f) != EOF)
         return -1;
@@ -215,6 +293,11 @@ static int pairs_from_list(const char *path, pair_list *p)
     char line[8192], l[8192], r[8192], extra[2];
     int lineno = 0, rc = 0, rd;
     while (rc == 0 && (rd = read_line(f, line, sizeof line)) != 0) {
+        if (rd == -2) {
+            fprintf(stderr, "hx-calib: %s: cannot read: %s\n", path, strerror(errno));
+            rc = 1;
+            break;
+        }
         lineno++;
         if (rd < 0) {
             fprintf(stderr, "hx-calib: %s:%d: line longer than %zu characters\n", path, lineno,
@@ -237,7 +320,8 @@ static int pairs_from_list(const char *path, pair_list *p)
     }
     fclose(f);
     if (rc == 0 && p->n == 0) {
-        fprintf(stderr, "hx-calib: %s: no pairs listed\n", path);
+        fprintf(stderr, "hx-calib: %s: %sno pairs listed\n", path,
+                lineno == 0 ? "the file is empty: " : "");
         rc = 1;
     }
     return rc;
@@ -286,17 +370,16 @@ static int cmd_stereo(int argc, char **argv)
         int takes = strcmp(a, "--board") == 0 || strcmp(a, "--square-mm") == 0 ||
                     strcmp(a, "--left") == 0 || strcmp(a, "--right") == 0 ||
                     strcmp(a, "--list") == 0 || strcmp(a, "--out") == 0 ||
-                    strcmp(a, "--alpha") == 0;
+                    strcmp(a, "--alpha") == 0 || strcmp(a, "--max-rms-px") == 0 ||
+                    strcmp(a, "--max-epipolar-px") == 0;
         if (takes && v == NULL) {
             fprintf(stderr, "hx-calib: %s needs a value\n", a);
             return 2;
         }
-        char *end = NULL;
         if (strcmp(a, "--board") == 0) {
             int c = 0, r = 0;
-            char x = 0, extra = 0;
-            if (sscanf(v, "%d%c%d%c", &c, &x, &r, &extra) != 3 || (x != 'x' && x != 'X') ||
-                c < 2 || r < 2 || c > 1000 || r > 1000 || c == r) {
+            if (parse_board(v, &c, &r) != 0 || c < 2 || r < 2 || c > 1000 || r > 1000 ||
+                c == r) {
                 fprintf(stderr,
                         "hx-calib: --board '%s': expected CxR inner corners, e.g. 9x6, each "
                         ">= 2 and C != R (a square board has no unique orientation)\n",
@@ -307,15 +390,25 @@ static int cmd_stereo(int argc, char **argv)
             cfg.board_rows = r;
             have_board = 1;
         } else if (strcmp(a, "--square-mm") == 0) {
-            cfg.square_mm = strtod(v, &end);
-            if (end == v || *end != '\0' || !(cfg.square_mm > 0.0) || !isfinite(cfg.square_mm)) {
-                fprintf(stderr, "hx-calib: --square-mm '%s': expected a positive number\n", v);
+            if (parse_number(v, &cfg.square_mm) != 0 ||
+                !(cfg.square_mm >= HX_VISION_SQUARE_MM_MIN &&
+                  cfg.square_mm <= HX_VISION_SQUARE_MM_MAX)) {
+                fprintf(stderr, "hx-calib: --square-mm '%s': expected a decimal number of mm "
+                                "from %g to %g\n",
+                        v, HX_VISION_SQUARE_MM_MIN, HX_VISION_SQUARE_MM_MAX);
                 return 2;
             }
             have_square = 1;
+        } else if (strcmp(a, "--max-rms-px") == 0 || strcmp(a, "--max-epipolar-px") == 0) {
+            double *bound =
+                strcmp(a, "--max-rms-px") == 0 ? &cfg.max_rms_px : &cfg.max_epipolar_px;
+            if (parse_number(v, bound) != 0 || !(*bound > 0.0) || !isfinite(*bound)) {
+                fprintf(stderr, "hx-calib: %s '%s': expected a positive decimal number of px\n",
+                        a, v);
+                return 2;
+            }
         } else if (strcmp(a, "--alpha") == 0) {
-            cfg.alpha = strtod(v, &end);
-            if (end == v || *end != '\0' ||
+            if (parse_number(v, &cfg.alpha) != 0 ||
                 !(cfg.alpha == -1.0 || (cfg.alpha >= 0.0 && cfg.alpha <= 1.0))) {
                 fprintf(stderr, "hx-calib: --alpha '%s': expected -1 or a number in [0, 1]\n",
                         v);
@@ -344,6 +437,11 @@ static int cmd_stereo(int argc, char **argv)
         if (takes)
             i++;
     }
+    if (have_square && squares) {
+        fprintf(stderr, "hx-calib: --square-mm and --squares exclude each other: give the "
+                        "square's size, or --squares when it is not known\n");
+        return 2;
+    }
     if (!have_board || have_square == squares || out == NULL) {
         fprintf(stderr, "hx-calib: --board, --out and one of --square-mm (the size of a square, "
                         "mm) or --squares (size unknown) are required (see --help)\n");
@@ -353,6 +451,9 @@ static int cmd_stereo(int argc, char **argv)
         fprintf(stderr, "hx-calib: give either --left and --right, or --list\n");
         return 2;
     }
+    int out_rc = check_out(out);
+    if (out_rc != 0)
+        return out_rc;
     pair_list pairs = {0};
     if ((list != NULL ? pairs_from_list(list, &pairs) : pairs_from_globs(lg, rg, &pairs)) != 0) {
         free_pairs(&pairs);
@@ -420,6 +521,10 @@ static int cmd_show(int argc, char **argv)
 {
     if (argc != 1) {
         fprintf(stderr, "hx-calib: show takes one calibration file\n");
+        return 2;
+    }
+    if (argv[0][0] == '-' && argv[0][1] != '\0') { /* a file of that name: ./-x */
+        fprintf(stderr, "hx-calib: show: unknown option '%s' (see --help)\n", argv[0]);
         return 2;
     }
     hx_vision_calib c;
@@ -531,6 +636,9 @@ static int cmd_robot(int argc, char **argv)
         fprintf(stderr, "hx-calib: robot needs --pairs FILE.csv\n");
         return 2;
     }
+    int out_rc = out != NULL ? check_out(out) : 0;
+    if (out_rc != 0)
+        return out_rc;
     FILE *f = fopen(csv, "r");
     if (f == NULL) {
         fprintf(stderr, "hx-calib: %s: %s\n", csv, strerror(errno));
@@ -541,6 +649,11 @@ static int cmd_robot(int argc, char **argv)
     char line[1024];
     int lineno = 0, rc = 0, data_lines = 0, rd;
     while (rc == 0 && (rd = read_line(f, line, sizeof line)) != 0) {
+        if (rd == -2) {
+            fprintf(stderr, "hx-calib: %s: cannot read: %s\n", csv, strerror(errno));
+            rc = 1;
+            break;
+        }
         lineno++;
         if (rd < 0) {
             fprintf(stderr, "hx-calib: %s:%d: line longer than %zu characters\n", csv, lineno,
@@ -592,6 +705,13 @@ static int cmd_robot(int argc, char **argv)
     fclose(f);
     hx_xform T;
     float rms = 0.0f;
+    if (rc == 0 && n == 0) {
+        fprintf(stderr, "hx-calib: %s: no points: %s\n", csv,
+                lineno == 0 ? "the file is empty"
+                            : "only a header, comments or blank lines (need rx,ry,rz,cx,cy,cz "
+                              "lines, at least 3)");
+        rc = 1;
+    }
     if (rc == 0) {
         int fit = hx_vision_robot_from_cam(rob, cam, NULL, n, &T, &rms);
         if (fit != HX_OK) {
@@ -640,7 +760,7 @@ int main(int argc, char **argv)
     for (int i = 1; i < argc; i++)
         if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
             usage(stdout);
-            return 0;
+            return stdout_failed(argv[i]);
         }
     if (argc < 2) {
         usage(stderr);
