@@ -15,6 +15,7 @@
 #include "hexavis/trajectory.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -227,15 +228,121 @@ static void traj_print(const char *name, const traj_stats *s)
     printf("\n");
 }
 
+/* The keys of --set (hx_kin_geometry_set()'s) and what each takes: the
+ * domain hx_kin_check_geometry() holds the field to, for --help and for
+ * the message that names the key at fault. */
+static const struct set_key {
+    const char *key, *takes;
+} set_keys[] = {
+    {"base_radius_mm", "mm, > 0 and > base_pair_spacing_mm / 2"},
+    {"base_pair_spacing_mm", "mm, >= 0 and < 2 base_radius_mm"},
+    {"plate_radius_mm", "mm, > 0 and > plate_pair_spacing_mm / 2"},
+    {"plate_pair_spacing_mm", "mm, >= 0 and < 2 plate_radius_mm"},
+    {"arm_mm", "mm, > 0"},
+    {"rod_mm", "mm, > 0"},
+    {"rod_cone_deg", "deg, > 0 and <= 180"},
+    {"theta_min_deg", "deg, >= -180 and < theta_max_deg"},
+    {"theta_max_deg", "deg, > theta_min_deg and <= 180"},
+    {"home_z_mm", "mm (the arms must reach the home pose)"},
+};
+#define N_SET_KEYS (int)(sizeof set_keys / sizeof set_keys[0])
+
+/* The set_keys entry of KEY=VALUE's key; NULL when there is none. */
+static const struct set_key *set_key_of(const char *kv)
+{
+    const char *eq = strchr(kv, '=');
+    for (int i = 0; eq != NULL && i < N_SET_KEYS; i++)
+        if (strlen(set_keys[i].key) == (size_t)(eq - kv) &&
+            strncmp(kv, set_keys[i].key, (size_t)(eq - kv)) == 0)
+            return &set_keys[i];
+    return NULL;
+}
+
+/* --set KEY=VALUE into g; a usage error (a message, -1) when there is no
+ * '=', the key is unknown or the value is not a finite number. */
 static int set_param(hx_kin_geometry *g, const char *kv)
 {
-    char key[64];
     const char *eq = strchr(kv, '=');
-    if (eq == NULL || (size_t)(eq - kv) >= sizeof key)
+    const struct set_key *k = set_key_of(kv);
+    if (eq == NULL) {
+        fprintf(stderr, "hx-workspace: --set '%s': expected KEY=VALUE (see --help)\n", kv);
         return -1;
-    memcpy(key, kv, (size_t)(eq - kv));
-    key[eq - kv] = '\0';
-    return hx_kin_geometry_set(g, key, eq + 1) == HX_OK ? 0 : -1;
+    }
+    if (k == NULL) {
+        fprintf(stderr, "hx-workspace: --set '%s': unknown key '%.*s'; the keys are", kv,
+                (int)(eq - kv), kv);
+        for (int i = 0; i < N_SET_KEYS; i++)
+            fprintf(stderr, " %s", set_keys[i].key);
+        fputs(" (see --help)\n", stderr);
+        return -1;
+    }
+    if (hx_kin_geometry_set(g, k->key, eq + 1) != HX_OK) {
+        fprintf(stderr, "hx-workspace: --set '%s': bad value for %s: expected a finite number "
+                        "(%s)\n", kv, k->key, k->takes);
+        return -1;
+    }
+    return 0;
+}
+
+/* Whether g, re-centred, is a robot to sample: HX_OK; a field outside its
+ * domain (HX_EINVAL, HX_ENONFINITE); or HX_EUNREACHABLE when an arm cannot
+ * reach the home pose, d then saying which and why. */
+static int geometry_usable(hx_kin_geometry *g, hx_kin_diag *d)
+{
+    int rc = hx_kin_center_sockets(g);
+    if (rc != HX_OK && rc != HX_EUNREACHABLE)
+        return rc;
+    float th[HX_KIN_ARMS];
+    int reach = hx_kin_inverse(g, &g->home, th, d); /* d, also when there was no solution */
+    return rc != HX_OK ? rc : reach;
+}
+
+/* hx_kin_default_geometry() with the n --set values (all accepted by
+ * set_param() already) but sets[skip] (-1: none), through geometry_usable(). */
+static int geometry_of(const char *const *sets, int n, int skip, hx_kin_geometry *g,
+                       hx_kin_diag *d)
+{
+    *g = hx_kin_default_geometry();
+    for (int i = 0; i < n; i++)
+        if (i != skip) {
+            const struct set_key *k = set_key_of(sets[i]);
+            hx_kin_geometry_set(g, k->key, strchr(sets[i], '=') + 1);
+        }
+    return geometry_usable(g, d);
+}
+
+/* Why the geometry of the --set values is not usable (rc, d from
+ * geometry_of()), naming the --set values at fault: each one without which
+ * the others are usable, or else all of them. */
+static void report_geometry(const char *const *sets, int n, int rc, const hx_kin_diag *d)
+{
+    char why[128];
+    if (rc == HX_EUNREACHABLE)
+        snprintf(why, sizeof why, "an arm cannot reach the home pose (arm %d: %s)",
+                 d->first_arm + 1, reason_name(d->reason));
+    else
+        snprintf(why, sizeof why, "%s", hx_status_str(rc));
+    int named = 0;
+    for (int i = 0; i < n; i++) {
+        hx_kin_geometry g;
+        hx_kin_diag di;
+        if (geometry_of(sets, n, i, &g, &di) != HX_OK)
+            continue;
+        const struct set_key *k = set_key_of(sets[i]);
+        if (rc == HX_EUNREACHABLE)
+            fprintf(stderr, "hx-workspace: --set '%s': %s\n", sets[i], why);
+        else
+            fprintf(stderr, "hx-workspace: --set '%s': bad value for %s: it takes %s\n",
+                    sets[i], k->key, k->takes);
+        named++;
+    }
+    if (named > 0)
+        return;
+    fputs("hx-workspace: the geometry of", stderr);
+    for (int i = 0; i < n; i++)
+        fprintf(stderr, " --set '%s'", sets[i]);
+    fprintf(stderr, "%s is not usable: %s (see --help for what each key takes)\n",
+            n == 0 ? " the defaults" : "", why);
 }
 
 static void usage(FILE *f)
@@ -252,25 +359,29 @@ static void usage(FILE *f)
             "\n"
             "  --out DIR      write workspace_slices.dat, workspace_rays.dat,\n"
             "                 workspace_traj.dat, workspace.gp and workspace.png\n"
-            "                 into DIR (created if missing; default .).  Each file is\n"
+            "                 into DIR (created if missing, with any missing folders\n"
+            "                 above it, as by mkdir -p; default .).  Each file is\n"
             "                 written under a temporary name in DIR and renamed when\n"
-            "                 all four data and script files are complete: a failed\n"
-            "                 write (full disk) leaves the old files as they were\n"
+            "                 all four data and script files are complete and the\n"
+            "                 summary has reached standard output: a failed write\n"
+            "                 (full disk) leaves the old files as they were\n"
             "  --step MM      z step between slices, a number in [0.1, 50] (default 2)\n"
             "  --no-plot      do not run gnuplot (the script is still written)\n"
-            "  --set K=V      change the geometry before sampling; K is one of\n"
-            "                 base_radius_mm base_pair_spacing_mm plate_radius_mm\n"
-            "                 plate_pair_spacing_mm arm_mm rod_mm rod_cone_deg\n"
-            "                 theta_min_deg theta_max_deg home_z_mm (sockets are\n"
-            "                 re-centred at the home pose)\n"
-            "  --help         this text\n"
-            "\n"
-            "gnuplot is run directly (no shell) in DIR; when it is not installed there is\n"
-            "no PNG and the exit status is still 0.  Exit status: 0 done, 1 an error (a\n"
-            "file that cannot be written, gnuplot failing, an unreachable geometry), 2 a\n"
-            "command-line error.\n",
+            "  --set K=V      change the geometry before sampling (sockets are\n"
+            "                 re-centred at the home pose; the theta limits are every\n"
+            "                 arm's); K, and what V takes:\n",
             t.sweep_count, (double)t.sweep_half_mm, (double)t.helix_radius_mm,
             (double)t.helix_height_mm, (double)t.helix_turns);
+    for (int i = 0; i < N_SET_KEYS; i++)
+        fprintf(f, "                 %-22s %s\n", set_keys[i].key, set_keys[i].takes);
+    fputs("  --help         this text\n"
+          "\n"
+          "gnuplot is run directly (no shell) in DIR; when it is not installed there is\n"
+          "no PNG and the exit status is still 0.  Exit status: 0 done, 1 an error (a\n"
+          "file or standard output that cannot be written, gnuplot failing, a geometry\n"
+          "whose arms cannot reach the home pose), 2 a command-line error (a --set key\n"
+          "or value outside what it takes included).\n",
+          f);
 }
 
 /* DIR/NAME, opened by hx_host_out_open() (a temporary beside it, renamed
@@ -285,6 +396,48 @@ static int out_open(hx_host_out *o, const char *dir, const char *name)
     if (hx_host_out_open(o, path, NULL, msg, sizeof msg) != 0) {
         fprintf(stderr, "hx-workspace: %s\n", msg);
         return -1;
+    }
+    return 0;
+}
+
+/* Whether all printed so far reached standard output (a message when not):
+ * asked before outputs are renamed, so that a summary that cannot be
+ * delivered leaves the old files in place. */
+static int stdout_written(void)
+{
+    int rc = hx_host_stdout_status(false);
+    if (rc != 0)
+        fprintf(stderr, "hx-workspace: standard output: write error: %s\n", strerror(-rc));
+    return rc;
+}
+
+/* dir and every missing folder above it, as mkdir -p makes them (0777 less
+ * the umask); 0, or -1 with a message naming the folder that failed. */
+static int make_dirs(const char *dir)
+{
+    char p[HX_HOST_OUT_PATH_MAX];
+    size_t n = strlen(dir);
+    if (n >= sizeof p) {
+        fprintf(stderr, "hx-workspace: --out '%s': path too long\n", dir);
+        return -1;
+    }
+    memcpy(p, dir, n + 1);
+    /* each prefix ending before a '/' (the root aside), then dir itself */
+    for (size_t i = 1; i <= n; i++) {
+        if (p[i] != '/' && p[i] != '\0')
+            continue;
+        p[i] = '\0';
+        if (mkdir(p, 0777) != 0) {
+            int e = errno;
+            /* an existing folder may answer EACCES or EROFS rather than EEXIST */
+            struct stat st;
+            if (stat(p, &st) != 0 || !S_ISDIR(st.st_mode)) {
+                fprintf(stderr, "hx-workspace: --out '%s': cannot create %s: %s\n", dir, p,
+                        strerror(e == EEXIST ? ENOTDIR : e));
+                return -1;
+            }
+        }
+        p[i] = dir[i];
     }
     return 0;
 }
@@ -304,20 +457,19 @@ static int gnuplot_quote(char *dst, size_t size, const char *s)
     return 0;
 }
 
-/* Runs gnuplot on workspace.gp in dir, without a shell, the PNG going to a
- * temporary name there; renamed to workspace.png when gnuplot succeeded and
- * the file is whole.  0 done, 1 gnuplot not installed (no PNG), -1 failed. */
-static int run_gnuplot(const char *dir)
+/* Runs gnuplot on workspace.gp in dir, without a shell, the PNG going to
+ * *png, a temporary name there.  0: gnuplot succeeded and the file is whole,
+ * left pending for the caller to commit as workspace.png; 1 gnuplot not
+ * installed (no PNG), -1 failed (nothing pending). */
+static int run_gnuplot(const char *dir, hx_host_out *png)
 {
-    static hx_host_out png;
-    char msg[2 * HX_HOST_OUT_PATH_MAX];
-    if (out_open(&png, dir, "workspace.png") != 0)
+    if (out_open(png, dir, "workspace.png") != 0)
         return -1;
     /* gnuplot writes the temporary by its name, absolute: gnuplot runs in dir */
     char quoted[2 * HX_HOST_OUT_PATH_MAX], var[2 * HX_HOST_OUT_PATH_MAX + 16];
-    if (gnuplot_quote(quoted, sizeof quoted, png.file) != 0) {
-        fprintf(stderr, "hx-workspace: %s: path too long\n", png.file);
-        hx_host_out_discard(&png);
+    if (gnuplot_quote(quoted, sizeof quoted, png->file) != 0) {
+        fprintf(stderr, "hx-workspace: %s: path too long\n", png->file);
+        hx_host_out_discard(png);
         return -1;
     }
     snprintf(var, sizeof var, "hx_png='%s'", quoted);
@@ -326,7 +478,7 @@ static int run_gnuplot(const char *dir)
     pid_t pid = fork();
     if (pid < 0) {
         fprintf(stderr, "hx-workspace: cannot run gnuplot: %s\n", strerror(errno));
-        hx_host_out_discard(&png);
+        hx_host_out_discard(png);
         return -1;
     }
     if (pid == 0) {
@@ -342,33 +494,28 @@ static int run_gnuplot(const char *dir)
     while (waitpid(pid, &st, 0) < 0)
         if (errno != EINTR) {
             fprintf(stderr, "hx-workspace: waiting for gnuplot: %s\n", strerror(errno));
-            hx_host_out_discard(&png);
+            hx_host_out_discard(png);
             return -1;
         }
     if (WIFEXITED(st) && WEXITSTATUS(st) == 127) {
         fprintf(stderr, "hx-workspace: gnuplot is not installed: no %s (the data and the script "
-                        "are written)\n", png.name);
-        hx_host_out_discard(&png);
+                        "are written)\n", png->name);
+        hx_host_out_discard(png);
         return 1;
     }
     if (!WIFEXITED(st) || WEXITSTATUS(st) != 0) {
         fprintf(stderr, "hx-workspace: gnuplot failed on %s/workspace.gp (%s %d): no %s "
                         "written; the data and the script are kept\n", dir,
                 WIFEXITED(st) ? "exit status" : "signal",
-                WIFEXITED(st) ? WEXITSTATUS(st) : WTERMSIG(st), png.name);
-        hx_host_out_discard(&png);
+                WIFEXITED(st) ? WEXITSTATUS(st) : WTERMSIG(st), png->name);
+        hx_host_out_discard(png);
         return -1;
     }
     /* a device (direct) cannot be read back */
-    if (!png.direct && hx_host_png_complete(png.file) != 0) {
+    if (!png->direct && hx_host_png_complete(png->file) != 0) {
         fprintf(stderr, "hx-workspace: gnuplot wrote an incomplete PNG (disk full?): %s not "
-                        "replaced\n", png.name);
-        hx_host_out_discard(&png);
-        return -1;
-    }
-    if (hx_host_out_commit(&png, msg, sizeof msg) != 0) {
-        fprintf(stderr, "hx-workspace: %s\n", msg);
-        hx_host_out_discard(&png);
+                        "replaced\n", png->name);
+        hx_host_out_discard(png);
         return -1;
     }
     return 0;
@@ -380,9 +527,18 @@ int main(int argc, char **argv)
     double dz = 2.0;
     int plot = 1;
     hx_kin_geometry g = hx_kin_default_geometry();
+    const char *sets[argc / 2 + 1]; /* the --set values in order: every other argument at most */
+    int n_sets = 0;
     for (int k = 1; k < argc; k++) {
         if (strcmp(argv[k], "--help") == 0 || strcmp(argv[k], "-h") == 0) {
             usage(stdout);
+            /* a help that did not reach its reader (a full disk) is a failure */
+            int out_rc = hx_host_stdout_status(true);
+            if (out_rc != 0) {
+                fprintf(stderr, "hx-workspace: --help: standard output: write error: %s\n",
+                        strerror(-out_rc));
+                return 1;
+            }
             return 0;
         } else if ((strcmp(argv[k], "--out") == 0 || strcmp(argv[k], "--step") == 0 ||
                     strcmp(argv[k], "--set") == 0) && k + 1 == argc) {
@@ -407,25 +563,30 @@ int main(int argc, char **argv)
         } else if (strcmp(argv[k], "--no-plot") == 0) {
             plot = 0;
         } else if (strcmp(argv[k], "--set") == 0) {
-            if (set_param(&g, argv[++k]) != 0) {
-                fprintf(stderr, "hx-workspace: bad --set '%s'\n", argv[k]);
+            if (set_param(&g, argv[++k]) != 0)
                 return 2;
-            }
+            sets[n_sets++] = argv[k];
         } else {
             fprintf(stderr, "hx-workspace: unknown argument '%s'\n", argv[k]);
             usage(stderr);
             return 2;
         }
     }
-    int rc = hx_kin_center_sockets(&g);
+    hx_kin_diag d;
+    int rc = geometry_usable(&g, &d);
     if (rc != HX_OK) {
-        fprintf(stderr, "hx-workspace: geometry rejected: %s\n", hx_status_str(rc));
+        report_geometry(sets, n_sets, rc, &d);
+        /* out of reach is the robot's limit; anything else a value outside its domain */
+        return rc == HX_EUNREACHABLE ? 1 : 2;
+    }
+    /* A closed standard output would make the first output file descriptor
+     * 1, and the summary would be written into it. */
+    if (fcntl(STDOUT_FILENO, F_GETFD) < 0) {
+        fprintf(stderr, "hx-workspace: standard output: %s\n", strerror(errno));
         return 1;
     }
-    if (mkdir(out, 0777) != 0 && errno != EEXIST) {
-        fprintf(stderr, "hx-workspace: %s: %s\n", out, strerror(errno));
+    if (make_dirs(out) != 0)
         return 1;
-    }
 
     printf("geometry: base R %.1f mm pair %.1f mm, plate R %.1f mm pair %.1f mm,\n"
            "          arm %.1f mm, rod %.1f mm, theta [%.1f, %.1f] deg, rod cone %.1f deg,"
@@ -433,12 +594,6 @@ int main(int argc, char **argv)
            g.base_radius_mm, g.base_pair_spacing_mm, g.plate_radius_mm,
            g.plate_pair_spacing_mm, g.arm_mm, g.rod_mm, g.theta_min_rad[0] / DEG,
            g.theta_max_rad[0] / DEG, g.rod_cone_max_rad / DEG, g.home.z_mm);
-    hx_kin_diag d;
-    if (!reachable(&g, &g.home, &d)) {
-        fprintf(stderr, "hx-workspace: home pose unreachable (arm %d: %s)\n", d.first_arm + 1,
-                reason_name(d.reason));
-        return 1;
-    }
     printf("home: theta %.2f deg, transmission %.3f, 1/cond %.4f\n", d.arm[0].theta_rad / DEG,
            d.min_transmission, d.inv_cond);
 
@@ -584,25 +739,41 @@ int main(int argc, char **argv)
             g.base_radius_mm, g.plate_radius_mm, g.arm_mm, g.rod_mm, g.theta_min_rad[0] / DEG,
             g.theta_max_rad[0] / DEG, g.rod_cone_max_rad / DEG, nslices - 1,
             (int)fmax(1.0, floor(20.0 / dz + 0.5)), N_AZ / 2);
+    /* Every file of the set whole, and the summary delivered, before any
+     * is renamed: a failure of either leaves the old files as they were. */
     char msg[2 * HX_HOST_OUT_PATH_MAX];
+    for (int i = 0; i < F_COUNT; i++)
+        if (hx_host_out_close(&of[i], msg, sizeof msg) != 0) {
+            fprintf(stderr, "hx-workspace: %s; no file of the set was replaced\n", msg);
+            hx_host_out_discard_set(of, F_COUNT);
+            return 1;
+        }
+    printf("\nwrote %s/workspace_{slices,rays,traj}.dat and %s/workspace.gp\n", out, out);
+    if (stdout_written() != 0) {
+        hx_host_out_discard_set(of, F_COUNT);
+        return 1;
+    }
     if (hx_host_out_commit_set(of, F_COUNT, msg, sizeof msg) != 0) {
         fprintf(stderr, "hx-workspace: %s\n", msg);
         hx_host_out_discard_set(of, F_COUNT);
         return 1;
     }
-    printf("\nwrote %s/workspace_{slices,rays,traj}.dat and %s/workspace.gp\n", out, out);
-    int status = 0;
-    if (plot) {
-        int plotted = run_gnuplot(out);
-        if (plotted == 0)
-            printf("wrote %s/workspace.png\n", out);
-        else if (plotted < 0)
-            status = 1;
+    if (!plot)
+        return 0;
+    /* the same for the PNG, which gnuplot makes from the files now in place */
+    static hx_host_out png;
+    int plotted = run_gnuplot(out, &png);
+    if (plotted != 0)
+        return plotted < 0 ? 1 : 0;
+    printf("wrote %s/workspace.png\n", out);
+    if (stdout_written() != 0) {
+        hx_host_out_discard(&png);
+        return 1;
     }
-    int out_rc = hx_host_stdout_status(false);
-    if (out_rc != 0) {
-        fprintf(stderr, "hx-workspace: standard output: write error: %s\n", strerror(-out_rc));
-        status = 1;
+    if (hx_host_out_commit(&png, msg, sizeof msg) != 0) {
+        fprintf(stderr, "hx-workspace: %s\n", msg);
+        hx_host_out_discard(&png);
+        return 1;
     }
-    return status;
+    return 0;
 }

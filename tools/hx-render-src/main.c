@@ -16,11 +16,13 @@
 #include "hexavis/drivers/host_out.h"
 #include "hexavis/status.h"
 
+#include <ctype.h>
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #define DEG (3.14159265358979323846 / 180.0)
 
@@ -36,7 +38,8 @@ static void usage(FILE *f)
           "  --out DIR            output directory (default .): left.png, right.png,\n"
           "                       truth.json\n"
           "  --frame N            frame number: lighting jitter and noise (default 0;\n"
-          "                       with --from-sim the simulator's step)\n"
+          "                       with --from-sim the simulator's step); decimal, as\n"
+          "                       every whole number here (010 is ten)\n"
           "  --seed S             textures, lighting and noise seed (default 1)\n"
           "  --tags               tag36h11 AprilTags (IDs 0-3) instead of coloured discs\n"
           "  --hexagon            a hexagonal plate instead of a disc\n"
@@ -60,7 +63,8 @@ static void usage(FILE *f)
           "Outputs are all or nothing: each file is written under a temporary name\n"
           "beside its final one and checked, and only when every one is complete are\n"
           "they renamed into place; on a failure (a full disk, say) the old files are\n"
-          "left as they were and the exit status is 1 (2: a command-line error).\n"
+          "left as they were and the exit status is 1 (2: a command-line error, such\n"
+          "as an empty name or two outputs naming the same file).\n"
           "\n"
           "The cameras are hx_render_default_stereo() (sim/render.h): 640x480,\n"
           "f = 700 px, at (-60, 0, 700) and (60, 0, 700) mm looking down, 2 deg\n"
@@ -88,14 +92,17 @@ static int parse_list(const char *s, double *v, int n)
     return *s == '\0' ? 0 : -1;
 }
 
+/* Decimal digits only: a frame or seed copied from a log with a leading
+ * zero must not turn octal ("010" is ten), nor "0x10" hex; and strtoull()
+ * itself would skip spaces and take "-1" as its 2^64 - 1. */
 static int parse_u64(const char *s, uint64_t *v)
 {
     char *end;
-    if (*s == '-' || *s == '+' || *s == ' ' || *s == '\t')
-        return -1; /* strtoull() would take "-1" as its 2^64 - 1 */
+    if (!isdigit((unsigned char)*s))
+        return -1;
     errno = 0;
-    unsigned long long x = strtoull(s, &end, 0);
-    if (end == s || *end != '\0' || errno != 0)
+    unsigned long long x = strtoull(s, &end, 10);
+    if (*end != '\0' || errno != 0)
         return -1;
     *v = x;
     return 0;
@@ -233,6 +240,46 @@ static int to_vision_calib(const char *path, const hx_camsim_calib *c, hx_vision
     return 0;
 }
 
+/* An output and the option naming it, checked before anything is
+ * rendered: two that name one file would both be renamed to it, and the
+ * later would silently replace the earlier. */
+typedef struct out_name {
+    const char *opt;                 /* the option, for messages */
+    const char *given;               /* its value as given */
+    char path[HX_HOST_OUT_PATH_MAX]; /* the file: given, or DIR/NAME for --out */
+    char real[HX_HOST_OUT_PATH_MAX]; /* path resolved (hx_host_out_resolve()) */
+    int resolved;                    /* 0 when resolving path failed */
+} out_name;
+
+/* stat() of the folder holding real (absolute, resolved). */
+static int stat_dir(const char *real, struct stat *st)
+{
+    char dir[HX_HOST_OUT_PATH_MAX];
+    const char *slash = strrchr(real, '/');
+    size_t n = slash == real ? 1 : (size_t)(slash - real);
+    memcpy(dir, real, n);
+    dir[n] = '\0';
+    return stat(dir, st);
+}
+
+/* Whether a and b are one entry of one folder: the same name, the same once
+ * links and "." or ".." are resolved, or the same name in one folder reached
+ * by two paths (a bind mount).  A name that cannot be resolved fails when
+ * it is opened, so only its spelling is compared. */
+static int same_file(const out_name *a, const out_name *b)
+{
+    if (strcmp(a->path, b->path) == 0)
+        return 1;
+    if (!a->resolved || !b->resolved)
+        return 0;
+    if (strcmp(a->real, b->real) == 0)
+        return 1;
+    struct stat da, db;
+    return strcmp(strrchr(a->real, '/'), strrchr(b->real, '/')) == 0 &&
+           stat_dir(a->real, &da) == 0 && stat_dir(b->real, &db) == 0 &&
+           da.st_dev == db.st_dev && da.st_ino == db.st_ino;
+}
+
 /* The calibration into its staged file, committed with the others. */
 static int stage_calib(hx_host_out *st, const char *path, const hx_vision_calib *v)
 {
@@ -262,12 +309,24 @@ int main(int argc, char **argv)
         double v[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
         if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
             usage(stdout);
+            /* a help that did not reach its reader (a full disk) is a failure */
+            int out_rc = hx_host_stdout_status(true);
+            if (out_rc != 0) {
+                fprintf(stderr, "hx-render: --help: standard output: write error: %s\n",
+                        strerror(-out_rc));
+                return 1;
+            }
             return 0;
         } else if (strcmp(a, "--from-sim") == 0) {
             from_sim = 1;
         } else if (strncmp(a, "--from-sim=", 11) == 0) {
             from_sim = 1;
             sim_name = a + 11;
+            if (sim_name[0] == '\0') {
+                fprintf(stderr, "hx-render: --from-sim=: empty name (--from-sim alone for "
+                                "the default)\n");
+                return 2;
+            }
         } else if (strcmp(a, "--tags") == 0) {
             cfg.style = HX_RENDER_APRILTAGS;
         } else if (strcmp(a, "--hexagon") == 0) {
@@ -294,15 +353,17 @@ int main(int argc, char **argv)
                 pose.gamma_rad = (float)(v[5] * DEG);
             } else if (strcmp(a, "--out") == 0) {
                 out_dir = val;
+                bad = val[0] == '\0'; /* "" + "/left.png" would be /left.png */
+                range = "a folder name, not empty";
             } else if (strcmp(a, "--frame") == 0) {
                 bad = parse_u64(val, &frame);
-                range = "a whole number >= 0";
+                range = "a whole number >= 0, in decimal";
             } else if (strcmp(a, "--seed") == 0) {
                 bad = parse_u64(val, &cfg.seed);
-                range = "a whole number >= 0";
+                range = "a whole number >= 0, in decimal";
             } else if (strcmp(a, "--calib-seed") == 0) {
                 bad = parse_u64(val, &cerr.seed);
-                range = "a whole number >= 0";
+                range = "a whole number >= 0, in decimal";
             } else if (strcmp(a, "--marker-mm") == 0) {
                 bad = parse_list(val, &cfg.marker_diameter_mm, 1) != 0 ||
                       !(cfg.marker_diameter_mm > 0.0);
@@ -320,8 +381,12 @@ int main(int argc, char **argv)
                 range = "a whole number 1..16";
             } else if (strcmp(a, "--calib-true") == 0) {
                 calib_true = val;
+                bad = val[0] == '\0';
+                range = "a file name, not empty";
             } else if (strcmp(a, "--calib") == 0) {
                 calib_path = val;
+                bad = val[0] == '\0';
+                range = "a file name, not empty";
             } else if (strcmp(a, "--calib-error") == 0) {
                 bad = parse_list(val, v, 4);
                 range = "B,F,C,R: four numbers";
@@ -339,6 +404,38 @@ int main(int argc, char **argv)
                 return 2;
             }
         }
+    }
+
+    /* Every output named, and no two the same file: usage errors, found
+     * before the simulator is read or anything rendered. */
+    enum { S_LEFT, S_RIGHT, S_TRUTH, S_CTRUE, S_CALIB, S_COUNT };
+    static const char *const names[3] = {"left.png", "right.png", "truth.json"};
+    static out_name outs[S_COUNT]; /* a calibration not asked for: given NULL */
+    const char *calibs[2] = {calib_true, calib_path};
+    for (int k = 0; k < S_COUNT; k++) {
+        out_name *o = &outs[k];
+        o->opt = k < S_CTRUE ? "--out" : k == S_CTRUE ? "--calib-true" : "--calib";
+        o->given = k < S_CTRUE ? out_dir : calibs[k - S_CTRUE];
+        if (o->given == NULL)
+            continue;
+        int len = k < S_CTRUE ? snprintf(o->path, sizeof o->path, "%s/%s", out_dir, names[k])
+                              : snprintf(o->path, sizeof o->path, "%s", o->given);
+        if (len < 0 || (size_t)len >= sizeof o->path) {
+            fprintf(stderr, "hx-render: %s '%s': path too long\n", o->opt, o->given);
+            return 2;
+        }
+        /* a name that cannot be resolved is reported when it is opened */
+        char msg[2 * HX_HOST_OUT_PATH_MAX];
+        bool direct;
+        o->resolved = hx_host_out_resolve(o->path, o->real, sizeof o->real, &direct, msg,
+                                          sizeof msg) == 0;
+        for (int j = 0; j < k; j++)
+            if (outs[j].given != NULL && same_file(&outs[j], o)) {
+                fprintf(stderr, "hx-render: %s '%s' and %s '%s' name the same file, %s: "
+                                "each output needs a name of its own\n",
+                        outs[j].opt, outs[j].given, o->opt, o->given, o->path);
+                return 2;
+            }
     }
 
     if (from_sim) {
@@ -417,22 +514,13 @@ int main(int argc, char **argv)
         return 2;
     }
 
-    enum { S_LEFT, S_RIGHT, S_TRUTH, S_CTRUE, S_CALIB, S_COUNT };
-    char paths[3][HX_HOST_OUT_PATH_MAX];
-    static const char *const names[3] = {"left.png", "right.png", "truth.json"};
-    for (int k = 0; k < 3; k++)
-        if ((size_t)snprintf(paths[k], sizeof paths[k], "%s/%s", out_dir, names[k]) >=
-            sizeof paths[k]) {
-            fprintf(stderr, "hx-render: --out '%s': path too long\n", out_dir);
-            return 2;
-        }
-    const char *calibs[2] = {calib_true, calib_path};
     static hx_host_out st[S_COUNT]; /* a calibration not asked for stays unopened */
     int bad = 0;
     for (int s = 0; s < 2 && !bad; s++)
-        bad = stage_png(&st[s], paths[s], img[s], rig.cam[s].width_px, rig.cam[s].height_px) != 0;
-    bad = bad ||
-          stage_json(&st[S_TRUTH], paths[S_TRUTH], &pose, frame, &cfg, &rig, &truth, board) != 0;
+        bad = stage_png(&st[s], outs[s].path, img[s], rig.cam[s].width_px,
+                        rig.cam[s].height_px) != 0;
+    bad = bad || stage_json(&st[S_TRUTH], outs[S_TRUTH].path, &pose, frame, &cfg, &rig, &truth,
+                            board) != 0;
     for (int k = 0; k < 2 && !bad; k++)
         if (calibs[k] != NULL)
             bad = stage_calib(&st[S_CTRUE + k], calibs[k], &vc[k]) != 0;
