@@ -4,8 +4,10 @@
 #include "hexavis/drivers/host_file.h"
 #include "hexavis/ini.h"
 #include "hexavis/status.h"
+#include "truth.h"
 
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -56,10 +58,12 @@ void ctl_config_default(ctl_config *c)
     c->dloop_ki_per_s = 5.0f;
     c->dloop_limit_deg = 1.0f;
     c->camera = CTL_CAMERA_SIM;
-    strcpy(c->camera_left, "/hexavis-truth");
-    strcpy(c->camera_right, "/hexavis-truth");
+    strcpy(c->camera_left, HX_TRUTH_DEFAULT_NAME);
+    strcpy(c->camera_right, HX_TRUTH_DEFAULT_NAME);
     c->video_every = 1;
 }
+
+static const char *const CAMERA_NAME[] = {"sim", "files", "device"}; /* by ctl_camera */
 
 static const char *const CONTROL_NAME[] = {"pid", "double-pid", "hybrid-bfo", "hybrid-rigid"};
 
@@ -164,8 +168,14 @@ static int get_int(load_ctx *x, const char *key, const char *v, int32_t lo, int3
                    int32_t *out)
 {
     int32_t n;
-    if (hx_ini_parse_int(v, &n) != HX_OK)
+    if (hx_ini_parse_int(v, &n) != HX_OK) {
+        /* hx_ini_parse_int() refuses a number int32 cannot hold as it
+         * refuses a word; such a number is outside every range here */
+        float f;
+        if (hx_ini_parse_float(v, &f) == HX_OK && fabs((double)f) >= 2147483648.0)
+            return bad(x, "%s: %s is outside %ld..%ld", key, v, (long)lo, (long)hi);
         return bad(x, "%s: '%s' is not a whole number", key, v);
+    }
     if (n < lo || n > hi)
         return bad(x, "%s: %s is outside %ld..%ld", key, v, (long)lo, (long)hi);
     *out = n;
@@ -313,7 +323,8 @@ static int apply_key(load_ctx *x, const char *sec, const char *key, const char *
         return joint_key(x, sec[5] - '1', key, v);
     } else if (strcmp(sec, "safety") == 0) {
         if (strcmp(key, "following_error_deg") == 0)
-            return get_float(x, key, v, 0.0f, 360.0f, &c->following_error_deg);
+            /* 0 would fault on the first cycle's rounding: a limit is > 0 */
+            return get_float(x, key, v, 0.001f, 360.0f, &c->following_error_deg);
     } else if (strcmp(sec, "trajectory") == 0) {
         if (strcmp(key, "mode") == 0) {
             if (ctl_parse_mode(v, &c->mode) != 0)
@@ -390,15 +401,12 @@ static int apply_key(load_ctx *x, const char *sec, const char *key, const char *
             return get_float(x, key, v, 1e-4f, 30.0f, &c->dloop_limit_deg);
     } else if (strcmp(sec, "vision") == 0) {
         if (strcmp(key, "camera") == 0) {
-            if (strcmp(v, "sim") == 0)
-                c->camera = CTL_CAMERA_SIM;
-            else if (strcmp(v, "files") == 0)
-                c->camera = CTL_CAMERA_FILES;
-            else if (strcmp(v, "device") == 0)
-                c->camera = CTL_CAMERA_DEVICE;
-            else
-                return bad(x, "camera: '%s' is not sim, files or device", v);
-            return HX_OK;
+            for (unsigned i = 0; i < sizeof CAMERA_NAME / sizeof CAMERA_NAME[0]; i++)
+                if (strcmp(v, CAMERA_NAME[i]) == 0) {
+                    c->camera = (ctl_camera)i;
+                    return HX_OK;
+                }
+            return bad(x, "camera: '%s' is not sim, files or device", v);
         }
         char *path = strcmp(key, "left") == 0     ? c->camera_left
                      : strcmp(key, "right") == 0  ? c->camera_right
@@ -425,6 +433,8 @@ static int apply_key(load_ctx *x, const char *sec, const char *key, const char *
         if (strcmp(key, "home_z_mm") == 0 && c->target_line == 0)
             c->target = c->geom.home;
         return HX_OK;
+    } else if (sec[0] == '\0') {
+        return bad(x, "'%s' comes before any [section]", key);
     } else {
         return bad(x, "unknown section [%s]", sec);
     }
@@ -475,14 +485,31 @@ int ctl_config_set(ctl_config *c, const char *section, const char *key, const ch
     return 0;
 }
 
+/* The first line up to line `last` longer than max bytes (its '\n' not
+ * counted): its number, its length in *n; 0 if there is none. */
+static unsigned first_long_line(const char *text, size_t len, unsigned last, size_t max, size_t *n)
+{
+    size_t pos = 0;
+    for (unsigned line = 1; line <= last && pos < len; line++) {
+        const char *nl = memchr(text + pos, '\n', len - pos);
+        size_t end = nl != NULL ? (size_t)(nl - text) : len;
+        if (end - pos > max) {
+            *n = end - pos;
+            return line;
+        }
+        pos = end + 1;
+    }
+    return 0;
+}
+
 int ctl_config_load(ctl_config *c, const char *path, char *msg, size_t msg_size)
 {
-    const size_t max_bytes = 1u << 16;
     char *text;
     size_t len;
-    int rd = hx_host_read_file(path, max_bytes, &text, &len);
+    int rd = hx_host_read_file(path, CTL_CONFIG_MAX_BYTES, &text, &len);
     if (rd == -EFBIG) {
-        snprintf(msg, msg_size, "%s: larger than %zu bytes", path, max_bytes);
+        snprintf(msg, msg_size, "%s: larger than %d bytes, the most hexa-ctl reads", path,
+                 CTL_CONFIG_MAX_BYTES);
         return -1;
     }
     if (rd != 0) {
@@ -490,13 +517,28 @@ int ctl_config_load(ctl_config *c, const char *path, char *msg, size_t msg_size)
         return -1;
     }
     snprintf(c->source, sizeof c->source, "%s", path);
-    char scratch[512];
+    /* An editor's UTF-8 byte-order mark is no part of the first line. */
+    size_t skip = len >= 3 && memcmp(text, "\xEF\xBB\xBF", 3) == 0 ? 3 : 0;
+    /* Room for a line and a section name as long as it: the parser runs out
+     * of room only after a line longer than CTL_CONFIG_LINE_MAX, which is
+     * refused below. */
+    char scratch[2 * CTL_CONFIG_LINE_MAX + 2];
     load_ctx x;
     memset(&x, 0, sizeof x);
     x.c = c;
     hx_ini_error err = {0, NULL};
-    int rc = hx_ini_parse(text, len, scratch, sizeof scratch, on_key, &x, &err);
+    int rc = hx_ini_parse(text + skip, len - skip, scratch, sizeof scratch, on_key, &x, &err);
+    /* The first error in the file: a line too long at or before the one the
+     * parser stopped at (the parser takes some longer lines). */
+    size_t long_n = 0;
+    unsigned long_line = first_long_line(text + skip, len - skip, rc == HX_OK ? UINT_MAX : err.line,
+                                         CTL_CONFIG_LINE_MAX, &long_n);
     free(text);
+    if (long_line != 0) {
+        snprintf(msg, msg_size, "%s:%u: a line of %zu bytes, longer than the %d bytes hexa-ctl reads",
+                 path, long_line, long_n, CTL_CONFIG_LINE_MAX);
+        return -1;
+    }
     if (rc != HX_OK) {
         const char *why = x.why[0] != '\0' ? x.why : err.what != NULL ? err.what
                                                                         : hx_status_str(rc);
@@ -506,8 +548,7 @@ int ctl_config_load(ctl_config *c, const char *path, char *msg, size_t msg_size)
     return 0;
 }
 
-/* "FILE:LINE: " of a key set in the file, else "". */
-static const char *where(const ctl_config *c, const ctl_key_set *k, char *buf, size_t size)
+const char *ctl_config_where(const ctl_config *c, const ctl_key_set *k, char *buf, size_t size)
 {
     buf[0] = '\0';
     if (k != NULL && k->line > 0 && c->source[0] != '\0')
@@ -565,12 +606,13 @@ static void describe_geometry(const ctl_config *c, int rc, char *msg, size_t siz
     if (n == 1) {
         const ctl_key_set *k = &c->keys[culprit[0]];
         snprintf(msg, size, "%s[geometry] %s = %s is not a usable robot: %s",
-                 where(c, k, loc, sizeof loc), k->key, k->value, why);
+                 ctl_config_where(c, k, loc, sizeof loc), k->key, k->value, why);
         return;
     }
     /* several keys together: name them all, each with its line */
+    const ctl_key_set *at = &c->keys[n > 0 ? culprit[0] : first];
     size_t len = (size_t)snprintf(msg, size, "%s[geometry] ",
-                                  where(c, &c->keys[n > 0 ? culprit[0] : first], loc, sizeof loc));
+                                  ctl_config_where(c, at, loc, sizeof loc));
     int listed = 0;
     for (int i = 0; i < c->n_keys && len < size; i++) {
         bool named = false;
@@ -586,9 +628,61 @@ static void describe_geometry(const ctl_config *c, int rc, char *msg, size_t siz
         snprintf(msg + len, size - len, " together are not a usable robot: %s", why);
 }
 
+/*
+ * [vision] left and right that no camera could ever open, whatever exists
+ * when it is opened: hx_camera_open() refuses an empty name; the simulated
+ * camera (sim/camera_truth.h) reads one truth object for both, whose name
+ * only hx_truth_writer_open() (hexa-sim --truth) creates: '/' then a name
+ * without '/' (shm_open()'s rule), shorter than its writer's buffer.  A
+ * missing file, folder or device is left to the camera: it may be there by
+ * then, and a camera that fails only costs the vision (counted).
+ */
+static int check_cameras(const ctl_config *c, char *msg, size_t size)
+{
+    static const char *const side[2] = {"left", "right"};
+    const char *name[2] = {c->camera_left, c->camera_right};
+    const ctl_key_set *k[2] = {ctl_config_key(c, "vision", "left"),
+                               ctl_config_key(c, "vision", "right")};
+    const size_t shm_max = sizeof ((hx_truth_writer *)NULL)->name - 1;
+    char loc[CTL_PATH_MAX + 16];
+    for (int i = 0; i < 2; i++) {
+        if (name[i][0] == '\0') {
+            snprintf(msg, size, "%s[vision] %s is empty: camera = %s needs a name there",
+                     ctl_config_where(c, k[i], loc, sizeof loc), side[i], CAMERA_NAME[c->camera]);
+            return -1;
+        }
+        if (c->camera == CTL_CAMERA_SIM &&
+            (name[i][0] != '/' || name[i][1] == '\0' || strchr(name[i] + 1, '/') != NULL ||
+             strlen(name[i]) > shm_max)) {
+            snprintf(msg, size,
+                     "%s[vision] %s = %s: camera = sim takes the simulator's truth object, '/' "
+                     "and a name without '/', at most %zu characters in all (hexa-sim --truth)",
+                     ctl_config_where(c, k[i], loc, sizeof loc), side[i], name[i], shm_max);
+            return -1;
+        }
+    }
+    if (c->camera == CTL_CAMERA_SIM && strcmp(name[0], name[1]) != 0) {
+        /* the line of whichever the file set (left's if both) */
+        const ctl_key_set *at = k[0] != NULL && k[0]->line > 0 ? k[0] : k[1];
+        snprintf(msg, size,
+                 "%s[vision] left = %s%s and right = %s%s differ: camera = sim renders both "
+                 "images from one simulator's truth object",
+                 ctl_config_where(c, at, loc, sizeof loc), name[0], k[0] ? "" : " (default)",
+                 name[1], k[1] ? "" : " (default)");
+        return -1;
+    }
+    return 0;
+}
+
 uint32_t ctl_config_period_us(const ctl_config *c)
 {
     return (uint32_t)lround(1e6 / (double)c->rate_hz);
+}
+
+uint32_t ctl_config_never_seen_ms(const ctl_config *c)
+{
+    uint32_t floor_ms = 1000u + 2u * c->heartbeat_ms;
+    return c->heartbeat_timeout_ms > floor_ms ? c->heartbeat_timeout_ms : floor_ms;
 }
 
 hx_pid_config ctl_config_joint_pid(const ctl_config *c, int arm)
@@ -639,7 +733,8 @@ int ctl_config_finish(ctl_config *c, char *msg, size_t msg_size)
         if (k == NULL || k->line == 0)
             k = ctl_config_key(c, "loop", "rate_hz");
         snprintf(msg, msg_size, "%spdo_deadline_us %u is not shorter than the %g Hz cycle (rate_hz)",
-                 where(c, k, loc, sizeof loc), (unsigned)c->pdo_deadline_us, (double)c->rate_hz);
+                 ctl_config_where(c, k, loc, sizeof loc), (unsigned)c->pdo_deadline_us,
+                 (double)c->rate_hz);
         return -1;
     }
     if (c->heartbeat_timeout_ms <= c->heartbeat_ms) {
@@ -647,8 +742,9 @@ int ctl_config_finish(ctl_config *c, char *msg, size_t msg_size)
         if (k == NULL || k->line == 0)
             k = ctl_config_key(c, "bus", "heartbeat_ms");
         snprintf(msg, msg_size, "%sheartbeat_timeout_ms %u must exceed heartbeat_ms %u",
-                 where(c, k, loc, sizeof loc), c->heartbeat_timeout_ms, c->heartbeat_ms);
+                 ctl_config_where(c, k, loc, sizeof loc), c->heartbeat_timeout_ms,
+                 c->heartbeat_ms);
         return -1;
     }
-    return 0;
+    return check_cameras(c, msg, msg_size);
 }

@@ -117,9 +117,13 @@ typedef struct ctl_config {
 
 void ctl_config_default(ctl_config *c);
 
+#define CTL_CONFIG_MAX_BYTES 65536 /* the largest INI file read */
+#define CTL_CONFIG_LINE_MAX 1024   /* its longest line, bytes, the '\n' not counted */
+
 /*
- * Read an INI file over c.  On failure writes "FILE:LINE: reason" (or
- * "FILE: reason") into msg and returns non-zero.
+ * Read an INI file over c (a UTF-8 byte-order mark at its start is
+ * skipped).  On failure writes "FILE:LINE: reason" (or "FILE: reason") into
+ * msg and returns non-zero.
  */
 int ctl_config_load(ctl_config *c, const char *path, char *msg, size_t msg_size);
 
@@ -136,6 +140,10 @@ int ctl_config_set(ctl_config *c, const char *section, const char *key, const ch
 /* The record of a key set in the file or on the command line, or NULL. */
 const ctl_key_set *ctl_config_key(const ctl_config *c, const char *section, const char *key);
 
+/* "FILE:LINE: " of a key set in the file (k from ctl_config_key()), else
+ * "" (a default, or the command line); written into buf, returned. */
+const char *ctl_config_where(const ctl_config *c, const ctl_key_set *k, char *buf, size_t size);
+
 const char *ctl_mode_str(ctl_mode m);
 const char *ctl_control_str(ctl_control c);
 bool ctl_control_is_hybrid(ctl_control c);
@@ -144,6 +152,11 @@ bool ctl_control_is_hybrid(ctl_control c);
  * holds it.  The PIDs' fixed step is this period, not 1/rate_hz. */
 uint32_t ctl_config_period_us(const ctl_config *c);
 
+/* How long a drive may stay unheard after the heartbeat consumer starts:
+ * heartbeat_timeout_ms, but at least 1 s + 2 heartbeat_ms, since its first
+ * heartbeat follows the boot sequence's SDO round trips. */
+uint32_t ctl_config_never_seen_ms(const ctl_config *c);
+
 /* What hx_pid_init() takes for arm `arm`'s PID (motor N m on arm rad), and
  * for the double loop's outer integral (arm rad of correction on arm rad of
  * encoder error, bounded by limit_deg); the step is the SYNC period. */
@@ -151,7 +164,8 @@ hx_pid_config ctl_config_joint_pid(const ctl_config *c, int arm);
 hx_pid_config ctl_config_dloop_pid(const ctl_config *c);
 
 /*
- * Geometry re-centred and checked, limits sane; msg says what is wrong and,
+ * Geometry re-centred and checked, limits sane, camera names that can
+ * open (sim/camera_truth.h, apps/vision/camera.h); msg says what is wrong and,
  * for keys set in the file, "FILE:LINE: " of the key at fault first (for an
  * unusable [geometry], the key whose value alone makes it so).
  */

@@ -10,7 +10,8 @@
  * cameras in a thread of its own; the double-loop PID mode corrects θ_r from
  * the encoder error instead.  Any fault (heartbeat, EMCY, drive fault, following error,
  * unreachable pose, bus-off, lost TPDOs) and SIGINT/SIGTERM quick-stop
- * every drive.  Exit: 0 done or stopped by a signal, 1 a fault, 2 usage or
+ * every drive.  Exit: 0 done or stopped by a signal, 1 a fault (or a --help
+ * that could not be written), 2 usage or
  * configuration, 3 bring-up failed, 4 a log (or the video) could not be
  * written.
  *
@@ -265,36 +266,6 @@ static int boot_all(void)
     return failed ? -1 : 0;
 }
 
-/* ---- poses ------------------------------------------------------------------ */
-
-static void describe_ik(const hx_kin_diag *d, char *buf, size_t size)
-{
-    static const char *const why[] = {"ok", "out of the rod's reach", "past the arm's joint limit",
-                                      "rod outside its ball-socket cone"};
-    int a = d->first_arm;
-    if (a < 0) {
-        snprintf(buf, size, "no arm fails (bad input)");
-        return;
-    }
-    const hx_kin_arm_diag *ad = &d->arm[a];
-    snprintf(buf, size, "arm %d %s (theta %.2f deg, reach margin %.3f, limit margin %.2f deg, cone margin %.2f deg; failing arms mask 0x%02X)",
-             a + 1, why[d->reason <= 3 ? d->reason : 0], ad->theta_rad * RAD2DEG,
-             (double)ad->reach_margin, ad->limit_margin_rad * RAD2DEG,
-             ad->cone_margin_rad * RAD2DEG, d->failed_arms);
-}
-
-static int check_pose(const hx_pose *p, char *why, size_t size)
-{
-    float th[N];
-    hx_kin_diag d;
-    int rc = hx_kin_inverse(&cfg.geom, p, th, &d);
-    if (rc == HX_EUNREACHABLE)
-        describe_ik(&d, why, size);
-    else if (rc != HX_OK)
-        snprintf(why, size, "%s", hx_status_str(rc));
-    return rc;
-}
-
 /* ---- logs ------------------------------------------------------------------ */
 
 static hx_host_out out_log, out_vlog;  /* --log, --vision-log */
@@ -422,6 +393,9 @@ static double hist_pct(const uint32_t *h, uint64_t n, double p)
 
 /* ---- main ------------------------------------------------------------------ */
 
+#define CTL_STR_(x) #x
+#define CTL_STR(x) CTL_STR_(x) /* a number macro as the text of the help */
+
 static void usage(FILE *f)
 {
     fputs("usage: hexa-ctl [-c FILE] [options]\n"
@@ -435,7 +409,8 @@ static void usage(FILE *f)
           "that is a fault.\n"
           "After a bus-off it reaches the drives only once the controller restarts,\n"
           "so stop_timeout_ms should exceed the interface's restart-ms.\n"
-          "  -c, --config FILE     INI settings (apps/hexa-ctl.ini documents every key)\n"
+          "  -c, --config FILE     INI settings (apps/hexa-ctl.ini documents every key),\n"
+          "                        at most " CTL_STR(CTL_CONFIG_MAX_BYTES) " bytes, lines of at most " CTL_STR(CTL_CONFIG_LINE_MAX) "\n"
           "Each option below sets the key named, with its parsing and range, over FILE:\n"
           "  -i, --iface IFACE     [bus] iface: CAN interface (default vcan0)\n"
           "      --control C       [control] mode: pid | double-pid | hybrid-bfo |\n"
@@ -467,7 +442,8 @@ static void usage(FILE *f)
           "                        after adjustment, x_r after the update, J, timing;\n"
           "                        status ok, rejected, failed, or late (back after\n"
           "                        its target was given up: not used, not counted)\n"
-          "  -h, --help            this text\n",
+          "  -h, --help            this text on stdout, exit 0 (1 if it cannot be\n"
+          "                        written); the other arguments are not checked\n",
           f);
     /* two strings: C99 promises 4095 characters to one */
     fputs("Logs: each is written to .FILE.part-XXXXXX beside FILE (created, with its\n"
@@ -482,12 +458,14 @@ static void usage(FILE *f)
           "a FIFO) is written directly.  The video is likewise finished under its name\n"
           "at the end of the run only (it is started once the drives are up).\n"
           "Exit status: 0 trajectory done, or stopped by SIGINT/SIGTERM after a\n"
-          "quick stop; 1 a fault (heartbeat lost, EMCY, drive fault, following error,\n"
-          "unreachable pose, bus-off, TPDOs lost) after a quick stop, or a drive that\n"
-          "did not confirm the stop at the end (named on stderr); 2 usage or\n"
-          "configuration error (FILE:LINE: reason, or the option); 3 bring-up failed\n"
-          "(bus, boot, or any fault before all six drives are in Operation enabled,\n"
-          "[loop] enable_timeout_ms passing included: then after a quick stop);\n"
+          "quick stop; 1 a fault (heartbeat lost, EMCY, drive fault, following error\n"
+          "beyond [safety] following_error_deg (0.001..360), unreachable pose,\n"
+          "bus-off, TPDOs lost) after a quick stop, or a drive that did not confirm\n"
+          "the stop at the end (named on stderr), or a --help that could not be\n"
+          "written; 2 usage or configuration error (FILE:LINE: reason, or the\n"
+          "option); 3 bring-up failed (bus, boot, or any fault before all six drives\n"
+          "are in Operation enabled, [loop] enable_timeout_ms passing included: then\n"
+          "after a quick stop);\n"
           "4 a log or the video could not be written (after a quick stop if the\n"
           "drives were moving).  The first cause decides.  A camera that fails or a\n"
           "measurement that is rejected leaves the loop PID-only for that target;\n"
@@ -525,7 +503,18 @@ int main(int argc, char **argv)
         case 'K': calib = optarg; break;
         case 'P': vconfig = optarg; break;
         case 'W': video = optarg; break;
-        case 'h': usage(stdout); return EXIT_DONE;
+        case 'h': {
+            /* A help that did not reach its reader (a full disk) is a
+             * failure.  All of it in one buffer: the write that fails is
+             * then the final flush, whose errno names the reason. */
+            static char help_buf[8192];
+            setvbuf(stdout, help_buf, _IOFBF, sizeof help_buf);
+            usage(stdout);
+            int rc = hx_host_stdout_status(true);
+            if (rc != 0)
+                fprintf(stderr, "hexa-ctl: --help: standard output: %s\n", strerror(-rc));
+            return rc != 0 ? EXIT_FAULT : EXIT_DONE;
+        }
         default: usage(stderr); return EXIT_USAGE;
         }
     }
@@ -535,7 +524,7 @@ int main(int argc, char **argv)
     }
     char msg[2 * HX_HOST_OUT_PATH_MAX + 400];
     if (config_path != NULL && ctl_config_load(&cfg, config_path, msg, sizeof msg) != 0) {
-        fprintf(stderr, "%s\n", msg);
+        fprintf(stderr, "hexa-ctl: %s\n", msg);
         return EXIT_USAGE;
     }
     /* The options are keys of the file: the same parsing, the same ranges. */
@@ -561,25 +550,21 @@ int main(int argc, char **argv)
         fprintf(stderr, "hexa-ctl: %s\n", msg);
         return EXIT_USAGE;
     }
-    /* Every pose the trajectory aims at must be reachable before the bus is touched. */
-    char why[300];
     static ctl_seq seq;
     if (ctl_seq_init(&seq, &cfg, &cfg.geom.home, false, 0.0) != HX_OK) {
         fprintf(stderr, "hexa-ctl: trajectory settings rejected\n");
         return EXIT_USAGE;
     }
-    hx_pose tp;
-    for (int k = 0; ctl_seq_targets(&cfg, &seq.traj, k, &tp) == HX_OK; k++) {
-        if (check_pose(&tp, why, sizeof why) == HX_OK)
-            continue;
-        if (cfg.mode == CTL_MODE_P2P && cfg.target_line > 0)
-            fprintf(stderr, "%s:%u: target unreachable: %s\n", config_path, cfg.target_line, why);
-        else if (cfg.mode == CTL_MODE_P2P)
-            fprintf(stderr, "hexa-ctl: target unreachable: %s\n", why);
-        else
-            fprintf(stderr, "hexa-ctl: %s pose %d (%.1f, %.1f, %.1f mm) unreachable: %s\n",
-                    ctl_mode_str(cfg.mode), k, (double)tp.x_mm, (double)tp.y_mm, (double)tp.z_mm,
-                    why);
+    /* Every pose the trajectory aims at must be reachable before the bus is
+     * touched; a key the command line set is named by its option. */
+    const ctl_key_set *culprit;
+    if (ctl_seq_check_reach(&cfg, msg, sizeof msg, &culprit) != 0) {
+        const char *opt = NULL;
+        for (size_t k = 0; k < sizeof sets / sizeof sets[0] && culprit != NULL; k++)
+            if (culprit->line == 0 && strcmp(sets[k].section, culprit->section) == 0 &&
+                strcmp(sets[k].key, culprit->key) == 0)
+                opt = sets[k].opt;
+        fprintf(stderr, "hexa-ctl: %s%s%s\n", opt != NULL ? opt : "", opt != NULL ? ": " : "", msg);
         return EXIT_USAGE;
     }
     const bool hybrid = ctl_control_is_hybrid(cfg.control);
@@ -706,7 +691,7 @@ int main(int argc, char **argv)
         hbn[i] = (hx_hb_node_config){cfg.nodes[i], cfg.heartbeat_timeout_ms};
     }
     hx_hb_config hbc = hx_hb_default_config();
-    hbc.never_seen_timeout_ms = 1000u + 2u * cfg.heartbeat_ms;
+    hbc.never_seen_timeout_ms = ctl_config_never_seen_ms(&cfg);
     if (hx_hb_consumer_init(&hb, &hbc, hbn, hb_nodes, N) != HX_OK) {
         fprintf(stderr, "hexa-ctl: heartbeat consumer set-up failed\n");
         return abandon(EXIT_BRINGUP);
@@ -833,7 +818,8 @@ int main(int argc, char **argv)
                       cfg.heartbeat_timeout_ms);
                 break;
             case HX_HB_EVENT_NEVER_SEEN:
-                fault("node %u (arm %zu): no heartbeat since the start", ev.node_id, ev.index + 1);
+                fault("node %u (arm %zu): no heartbeat within %u ms of the start", ev.node_id,
+                      ev.index + 1, (unsigned)hbc.never_seen_timeout_ms);
                 break;
             case HX_HB_EVENT_BOOTUP:
                 fault("node %u (arm %zu): boot-up: the drive was reset", ev.node_id, ev.index + 1);
@@ -944,8 +930,9 @@ int main(int argc, char **argv)
             hx_kin_diag d;
             int rc = hx_kin_inverse(&cfg.geom, &so.reference, th, &d);
             if (rc != HX_OK) {
+                char why[300];
                 if (rc == HX_EUNREACHABLE)
-                    describe_ik(&d, why, sizeof why);
+                    ctl_seq_describe_ik(&cfg.geom, &d, why, sizeof why);
                 else
                     snprintf(why, sizeof why, "%s", hx_status_str(rc));
                 fault("pose (%.2f, %.2f, %.2f mm) unreachable: %s", (double)so.reference.x_mm,

@@ -1,11 +1,15 @@
 /* hexa-ctl's trajectory sequencer: see sequencer.h. */
 #include "sequencer.h"
 
+#include "hexavis/kinematics.h"
 #include "hexavis/status.h"
 
+#include <math.h>
+#include <stdio.h>
 #include <string.h>
 
-#define HELIX_SAMPLES 200
+static const double RAD2DEG = 57.29577951308232;
+static const double TWO_PI = 6.283185307179586;
 
 static hx_traj_config traj_config(const ctl_config *cfg)
 {
@@ -18,7 +22,57 @@ static hx_traj_config traj_config(const ctl_config *cfg)
     return t;
 }
 
-int ctl_seq_targets(const ctl_config *cfg, const hx_traj_config *traj, int k, hx_pose *out)
+void ctl_seq_describe_ik(const hx_kin_geometry *g, const hx_kin_diag *d, char *buf, size_t size)
+{
+    int a = d->first_arm;
+    if (a < 0) {
+        snprintf(buf, size, "no arm fails (bad input)");
+        return;
+    }
+    const hx_kin_arm_diag *ad = &d->arm[a];
+    /* the limit broken, in the terms of the [geometry] key that sets it;
+     * with no solution there is no angle to give */
+    char why[200];
+    double th = ad->theta_rad * RAD2DEG;
+    switch (d->reason) {
+    case HX_KIN_NO_SOLUTION:
+        snprintf(why, sizeof why, "out of the rod's reach (at no arm angle do arm_mm and "
+                 "rod_mm span it; reach margin %.3f)", (double)ad->reach_margin);
+        break;
+    case HX_KIN_JOINT_LIMIT:
+        if (ad->theta_rad < g->theta_min_rad[a])
+            snprintf(why, sizeof why, "past the arm's joint limit (theta %.2f deg below "
+                     "theta_min_deg %.2f)", th, g->theta_min_rad[a] * RAD2DEG);
+        else
+            snprintf(why, sizeof why, "past the arm's joint limit (theta %.2f deg above "
+                     "theta_max_deg %.2f)", th, g->theta_max_rad[a] * RAD2DEG);
+        break;
+    default:
+        snprintf(why, sizeof why, "rod outside its ball-socket cone (%.2f deg from the %s "
+                 "socket's axis, beyond rod_cone_deg %.2f; theta %.2f deg)",
+                 fmax((double)ad->cone_plate_rad, (double)ad->cone_arm_rad) * RAD2DEG,
+                 ad->cone_plate_rad >= ad->cone_arm_rad ? "plate" : "arm",
+                 g->rod_cone_max_rad * RAD2DEG, th);
+        break;
+    }
+    snprintf(buf, size, "arm %d %s; failing arms mask 0x%02X", a + 1, why, d->failed_arms);
+}
+
+/*
+ * The helix as the reachability check samples it: at most 1 mm of its
+ * path apart however many turns it makes, so no stretch of it longer than
+ * 1 mm goes unchecked (the plate stays level on it: its position is the
+ * whole pose).
+ */
+static int helix_samples(const hx_traj_config *t)
+{
+    double path_mm = hypot(TWO_PI * (double)t->helix_radius_mm * (double)t->helix_turns,
+                           (double)t->helix_height_mm);
+    return path_mm > 1.0 ? (int)ceil(path_mm) : 1;
+}
+
+/* Every pose the sequencer will aim at (k = 0, 1, ... until HX_EINVAL). */
+static int targets(const ctl_config *cfg, const hx_traj_config *traj, int k, hx_pose *out)
 {
     switch (cfg->mode) {
     case CTL_MODE_HOLD:
@@ -30,12 +84,106 @@ int ctl_seq_targets(const ctl_config *cfg, const hx_traj_config *traj, int k, hx
         return HX_OK;
     case CTL_MODE_SWEEP:
         return hx_traj_sweep(traj, k, out);
-    case CTL_MODE_HELIX:
-        if (k < 0 || k > HELIX_SAMPLES)
+    case CTL_MODE_HELIX: {
+        int n = helix_samples(traj);
+        if (k < 0 || k > n)
             return HX_EINVAL;
-        return hx_traj_helix(traj, (float)k / (float)HELIX_SAMPLES, out);
+        return hx_traj_helix(traj, (float)k / (float)n, out);
+    }
     }
     return HX_EINVAL;
+}
+
+/*
+ * "[trajectory] k1 = v1, k2 = v2 (line L), ..." for the keys a trajectory
+ * comes from, with "FILE:LINE: " of the first set in the file in front;
+ * a key not set shows its value with "(default)".  *culprit: that key,
+ * else the first set on the command line, else NULL.
+ */
+static void name_keys(const ctl_config *cfg, const char *const *keys, const char *const *values,
+                      int n, char *msg, size_t size, const ctl_key_set **culprit)
+{
+    const ctl_key_set *first = NULL;
+    *culprit = NULL;
+    for (int i = 0; i < n; i++) {
+        const ctl_key_set *k = ctl_config_key(cfg, "trajectory", keys[i]);
+        if (k != NULL && k->line > 0 && first == NULL)
+            first = k;
+        if (k != NULL && k->line == 0 && *culprit == NULL)
+            *culprit = k;
+    }
+    if (first != NULL)
+        *culprit = first;
+    char loc[CTL_PATH_MAX + 16];
+    size_t len = (size_t)snprintf(msg, size, "%s[trajectory] ",
+                                  ctl_config_where(cfg, first, loc, sizeof loc));
+    for (int i = 0; i < n && len < size; i++) {
+        const ctl_key_set *k = ctl_config_key(cfg, "trajectory", keys[i]);
+        char note[32] = "";
+        if (k == NULL)
+            snprintf(note, sizeof note, " (default)");
+        else if (k->line == 0)
+            snprintf(note, sizeof note, " (command line)");
+        else if (k != first)
+            snprintf(note, sizeof note, " (line %u)", k->line);
+        len += (size_t)snprintf(msg + len, size - len, "%s%s = %s%s", i > 0 ? ", " : "", keys[i],
+                                k != NULL ? k->value : values[i], note);
+    }
+}
+
+int ctl_seq_check_reach(const ctl_config *cfg, char *msg, size_t size,
+                        const ctl_key_set **culprit)
+{
+    *culprit = NULL;
+    hx_traj_config traj = traj_config(cfg);
+    hx_pose p;
+    float th[CTL_ARMS];
+    hx_kin_diag d;
+    int rc = HX_OK, k = 0;
+    /* without the diagnosis (its conditioning costs most of the time of a
+     * helix of 100 turns), then with it for the pose refused */
+    for (; targets(cfg, &traj, k, &p) == HX_OK; k++)
+        if ((rc = hx_kin_inverse(&cfg->geom, &p, th, NULL)) != HX_OK)
+            break;
+    if (rc == HX_OK)
+        return 0;
+    rc = hx_kin_inverse(&cfg->geom, &p, th, &d);
+    char why[300];
+    if (rc == HX_EUNREACHABLE)
+        ctl_seq_describe_ik(&cfg->geom, &d, why, sizeof why);
+    else
+        snprintf(why, sizeof why, "%s", hx_status_str(rc));
+    char v[3][32];
+    size_t len;
+    if (cfg->mode == CTL_MODE_P2P) {
+        static const char *const keys[] = {"target"};
+        const char *const values[] = {"the home pose"};
+        name_keys(cfg, keys, values, 1, msg, size, culprit);
+        len = strlen(msg);
+        snprintf(msg + len, size - len, ": unreachable: %s", why);
+    } else if (cfg->mode == CTL_MODE_SWEEP) {
+        static const char *const keys[] = {"sweep_half_mm"};
+        snprintf(v[0], sizeof v[0], "%g", (double)cfg->sweep_half_mm);
+        const char *const values[] = {v[0]};
+        name_keys(cfg, keys, values, 1, msg, size, culprit);
+        len = strlen(msg);
+        snprintf(msg + len, size - len,
+                 ": sweep pose %d of 0..%d (%.1f, %.1f, %.1f mm) unreachable: %s", k,
+                 cfg->sweep_count - 1, (double)p.x_mm, (double)p.y_mm, (double)p.z_mm, why);
+    } else {
+        static const char *const keys[] = {"helix_radius_mm", "helix_height_mm", "helix_turns"};
+        snprintf(v[0], sizeof v[0], "%g", (double)cfg->helix_radius_mm);
+        snprintf(v[1], sizeof v[1], "%g", (double)cfg->helix_height_mm);
+        snprintf(v[2], sizeof v[2], "%g", (double)cfg->helix_turns);
+        const char *const values[] = {v[0], v[1], v[2]};
+        name_keys(cfg, keys, values, 3, msg, size, culprit);
+        len = strlen(msg);
+        snprintf(msg + len, size - len,
+                 ": the helix %.2f %% of the way along (%.1f, %.1f, %.1f mm) is unreachable: %s",
+                 100.0 * k / helix_samples(&traj), (double)p.x_mm, (double)p.y_mm,
+                 (double)p.z_mm, why);
+    }
+    return -1;
 }
 
 static void move_to(ctl_seq *s, double t_s, const hx_pose *target, double move_s)

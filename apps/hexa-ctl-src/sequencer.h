@@ -100,7 +100,19 @@ bool ctl_seq_measured(ctl_seq *s, double t_s, bool ok, const hx_pose *desired,
  */
 void ctl_seq_no_camera(ctl_seq *s, double t_s);
 
-/* Every pose the sequencer will aim at, for the reachability check. */
-int ctl_seq_targets(const ctl_config *cfg, const hx_traj_config *traj, int k, hx_pose *out);
+/*
+ * Whether IK (cfg->geom) reaches every pose the trajectory aims at: the
+ * p2p target, each pose of the sweep, the helix at most 1 mm of its path
+ * apart.  0 if so; else -1 and msg: the [trajectory] keys it comes from
+ * ("FILE:LINE: " first for one set in the file), the pose and why
+ * (ctl_seq_describe_ik()); *culprit is the key named first, NULL for a
+ * default.
+ */
+int ctl_seq_check_reach(const ctl_config *cfg, char *msg, size_t size,
+                        const ctl_key_set **culprit);
+
+/* Why hx_kin_inverse() refused a pose: the first arm that fails and the
+ * limit it breaks, named as its [geometry] key. */
+void ctl_seq_describe_ik(const hx_kin_geometry *g, const hx_kin_diag *d, char *buf, size_t size);
 
 #endif

@@ -31,6 +31,18 @@
 #    exit 2 naming the plugin's path (missing, not a plugin, another build's
 #    interface) before any output is touched; a symlink to hexa-ctl finds
 #    the plugin beside the real file.
+# 7. Checks before the bus: a helix whose every turn is the circle of an
+#    unreachable one-turn helix (radius 109 mm, height 0) is refused however
+#    many turns it makes, naming helix_radius_mm at FILE:LINE; so is a sweep
+#    out of reach (sweep_half_mm, with no NaN); [vision] left/right that no
+#    camera can open (empty; for sim, not '/name', or differing) are exit 2
+#    at FILE:LINE, names that may exist at run time reach the bus;
+#    [safety] following_error_deg = 0 is out of its range (> 0).
+# 8. --help: its text not written (/dev/full) is exit 1 with a message on
+#    stderr; operands after it are not checked (as the other programs).
+# 9. The file: a key before any [section] names it, a UTF-8 byte-order mark
+#    is skipped, 4294967297 is out of range, a line over 1024 bytes (the
+#    documented limit) is refused at its line, one of 1024 is read.
 # Last line "ctl-args: N passed, M failed"; status 1 on any failure.
 set -uo pipefail
 cd "$(dirname "$0")/../.."
@@ -158,7 +170,7 @@ bad_line() {  # NAME LINE TEXT
     local f=$TMP/$1.ini
     printf '%b' "$3" >"$f"
     run 2 "$1" -c "$f" -i $IF
-    says "$1" "$f:$2: "
+    says "$1" "hexa-ctl: $f:$2: "
 }
 bad_line unknown-key 3 '[pid]\nkp = 2\nkq = 1\n'
 bad_line unknown-vision-key 3 '; c\n[vision]\nk = 1\n'
@@ -195,4 +207,84 @@ L=$TMP/link; mkdir "$L"; ln -s "$(readlink -f "$CTL")" "$L/hexa-ctl"
 CTL=$L/hexa-ctl run 3 "a symlink to hexa-ctl, hybrid: the plugin loads, no camera" -c "$NOCAM" \
     --control hybrid-rigid -i $IF
 says "a symlink to hexa-ctl" "no vision, every target PID-only"
+
+# ---- 7. reachability, camera names, safety --------------------------------------
+# The tester found the one-turn helix refused; with height 0 every turn of
+# a 100-turn helix runs round the same circle, so it must be refused too.
+for turns in 1 100; do
+    f=$TMP/helix-$turns.ini
+    printf '; helix\n[trajectory]\nmode = helix\nhelix_radius_mm = 109\nhelix_height_mm = 0\nhelix_turns = %s\n' \
+        $turns >"$f"
+    run 2 "helix radius 109, $turns turns" -c "$f" -i $IF
+    says "helix radius 109, $turns turns" "$f:4: "
+    says "helix radius 109, $turns turns" "helix_radius_mm"
+done
+f=$TMP/helix-ok.ini
+printf '[trajectory]\nmode = helix\nhelix_radius_mm = 40\nhelix_turns = 100\n' >"$f"
+run 3 "helix radius 40, 100 turns reaches the bus" -c "$f" -i $IF
+# 200 mm below home the 100 + 250 mm of arm and rod reach at most 20 mm up
+f=$TMP/sweep.ini; printf '[trajectory]\nmode = sweep\n\nsweep_half_mm = 200\n' >"$f"
+run 2 "sweep_half_mm = 200" -c "$f" -i $IF
+says "sweep_half_mm = 200" "$f:4: "
+says "sweep_half_mm = 200" "sweep_half_mm"
+check "sweep_half_mm = 200: no NaN" eval '! grep -qi nan <<<"$out"'
+run 2 "unreachable --target names --target" --target 200,0,200,0,0,0 -i $IF
+says "unreachable --target" "hexa-ctl: --target: "
+cam() {  # NAME EXPECTED-STATUS TEXT: a hybrid run with TEXT as the file
+    local f=$TMP/cam-$1.ini
+    printf '%b' "$3" >"$f"
+    run "$2" "$1" -c "$f" --control hybrid-rigid -i $IF
+    f_cam=$f
+}
+cam differ 2 '[vision]\nleft = /hexavis-truth-x\nright = /hexavis-truth-y\n'
+says "differ" "$f_cam:2: "
+says "differ" "right"
+cam noslash 2 '[vision]\n\nleft = noslash\nright = noslash\n'
+says "noslash" "$f_cam:3: "
+says "noslash" "left"
+cam empty 2 '[vision]\nleft =\n'
+says "empty" "$f_cam:2: "
+says "empty" "left"
+cam device-empty 2 '[vision]\ncamera = device\nleft = 0\nright =\n'
+says "device-empty" "$f_cam:4: "
+says "device-empty" "right"
+# a relative path may be there when the camera opens: that is the camera's
+cam files-relative 3 '[vision]\ncamera = files\nleft = noslash\nright = noslash-r\n'
+says "files-relative" "no vision, every target PID-only"
+f=$TMP/fe0.ini; printf '[safety]\nfollowing_error_deg = 0\n' >"$f"
+run 2 "following_error_deg = 0" -c "$f" -i $IF
+says "following_error_deg = 0" "$f:2: following_error_deg"
+f=$TMP/fe-small.ini; printf '[safety]\nfollowing_error_deg = 0.001\n' >"$f"
+run 3 "following_error_deg = 0.001 reaches the bus" -c "$f" -i $IF
+
+# ---- 8. --help ----------------------------------------------------------------
+out=$("$CTL" --help 2>&1 >/dev/full); rc=$?
+check "--help >/dev/full: exit 1 (got $rc)" test $rc -eq 1
+says "--help >/dev/full" "hexa-ctl: "
+out=$("$CTL" --help extra 2>/dev/null); rc=$?
+check "--help extra: exit 0 (got $rc)" test $rc -eq 0
+says "--help extra" "usage: hexa-ctl"
+
+# ---- 9. the file itself ---------------------------------------------------------------
+f=$TMP/nosection.ini; printf '; no section\nrate_hz = 500\n[loop]\n' >"$f"
+run 2 "a key before any section" -c "$f" -i $IF
+says "a key before any section" "$f:2: "
+says "a key before any section" "rate_hz"
+f=$TMP/bom.ini; printf '\xef\xbb\xbf[bus]\nheartbeat_ms = 100\n' >"$f"
+run 3 "a UTF-8 byte-order mark reaches the bus" -c "$f" -i $IF
+f=$TMP/bom-bad.ini; printf '\xef\xbb\xbf[bus]\nnodes = 1,2,3,4,5\n' >"$f"
+run 2 "a UTF-8 byte-order mark, then a bad line 2" -c "$f" -i $IF
+says "a UTF-8 byte-order mark, then a bad line 2" "$f:2: nodes"
+f=$TMP/big.ini; printf '[bus]\nheartbeat_ms = 4294967297\n' >"$f"
+run 2 "heartbeat_ms = 4294967297" -c "$f" -i $IF
+says "heartbeat_ms = 4294967297" "$f:2: heartbeat_ms: 4294967297 is outside 1..65535"
+# a comment of 1024 bytes ('; ' and 1022 x), then one of 1025
+long() { printf '; '; head -c "$1" /dev/zero | tr '\0' x; printf '\n'; }
+f=$TMP/line-1024.ini; { printf '[bus]\n'; long 1022; } >"$f"
+run 3 "a line of 1024 bytes reaches the bus" -c "$f" -i $IF
+f=$TMP/line-1025.ini; { printf '[bus]\n'; long 1022; long 1023; printf 'bogus = 1\n'; } >"$f"
+run 2 "a line of 1025 bytes" -c "$f" -i $IF
+says "a line of 1025 bytes" "$f:3: "
+says "a line of 1025 bytes" "1024"
+check "/dev/null: still a device at the end" test -c /dev/null
 summary ctl-args

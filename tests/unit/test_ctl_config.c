@@ -219,6 +219,23 @@ static void cross_checks_name_a_line(void **state)
     hx_assert_contains(msg, want);
 }
 
+/* A drive's first heartbeat may take 1 s + 2 heartbeat_ms (defaults: 1200
+ * ms), or heartbeat_timeout_ms where that is longer. */
+static void never_seen_window(void **state)
+{
+    (void)state;
+    static ctl_config c;
+    char msg[300];
+    ctl_config_default(&c);
+    assert_int_equal(ctl_config_never_seen_ms(&c), 1200u);
+    assert_int_equal(ctl_config_set(&c, "bus", "heartbeat_ms", "20", msg, sizeof msg), 0);
+    assert_int_equal(ctl_config_never_seen_ms(&c), 1040u);
+    assert_int_equal(ctl_config_set(&c, "bus", "heartbeat_timeout_ms", "1041", msg, sizeof msg), 0);
+    assert_int_equal(ctl_config_never_seen_ms(&c), 1041u);
+    assert_int_equal(ctl_config_set(&c, "bus", "heartbeat_timeout_ms", "10000", msg, sizeof msg), 0);
+    assert_int_equal(ctl_config_never_seen_ms(&c), 10000u);
+}
+
 /* ---- the PIDs take what the settings allow ------------------------------------ */
 
 /* The PIDs' step is the SYNC period, whole microseconds: at 7000 Hz 143 us,
@@ -284,6 +301,120 @@ static void pid_settings_in_range_are_taken(void **state)
     }
 }
 
+/* ---- camera names that can never open --------------------------------------- */
+
+static void impossible_camera_names_are_refused(void **state)
+{
+    (void)state;
+    static ctl_config c;
+    char msg[600], path[PATH_MAX], want[PATH_MAX + 100];
+    /* hal/camera.h refuses an empty name; sim/camera_truth.h takes one truth
+     * object for both sides, which hexa-sim --truth names '/' and a name
+     * without '/' of at most 63 characters */
+    static const char long_name[] =
+        "/a23456789012345678901234567890123456789012345678901234567890123"; /* 64 */
+    static const struct { const char *text; unsigned line; const char *key; } refused[] = {
+        {"[vision]\nleft = /hexavis-truth-x\nright = /hexavis-truth-y\n", 2, "left"},
+        {"[vision]\nleft = /hexavis-truth-x\n", 2, "left"},
+        {"[vision]\n\nleft = noslash\nright = noslash\n", 3, "left"},
+        {"[vision]\nleft = /a/b\nright = /a/b\n", 2, "left"},
+        {"[vision]\nleft = /\nright = /\n", 2, "left"},
+        {"[vision]\nleft =\n", 2, "left"},
+        {"[vision]\nright =\n", 2, "right"},
+        {"[vision]\ncamera = files\nleft = a.png\nright =\n", 4, "right"},
+        {"[vision]\ncamera = device\nleft =\n", 3, "left"},
+    };
+    for (size_t i = 0; i < sizeof refused / sizeof refused[0]; i++) {
+        assert_int_equal(load(&c, refused[i].text, path, msg, sizeof msg), 0);
+        if (ctl_config_finish(&c, msg, sizeof msg) == 0)
+            fail_msg("accepted: %s", refused[i].text);
+        snprintf(want, sizeof want, "%s:%u: [vision] %s", path, refused[i].line, refused[i].key);
+        hx_assert_contains(msg, want);
+    }
+    char text[200];
+    snprintf(text, sizeof text, "[vision]\nleft = %s\nright = %s\n", long_name, long_name);
+    assert_int_equal(load(&c, text, path, msg, sizeof msg), 0);
+    assert_int_not_equal(ctl_config_finish(&c, msg, sizeof msg), 0);
+    snprintf(want, sizeof want, "%s:2: [vision] left", path);
+    hx_assert_contains(msg, want);
+    /* what may be there when the camera opens is the camera's to find */
+    static const char *const accepted[] = {
+        "[vision]\nleft = /hexavis-truth-x\nright = /hexavis-truth-x\n",
+        "[vision]\ncamera = files\nleft = noslash\nright = other/dir\n",
+        "[vision]\ncamera = files\nleft = same.png\nright = same.png\n",
+        "[vision]\ncamera = device\nleft = 0\nright = /dev/video2\n",
+    };
+    for (size_t i = 0; i < sizeof accepted / sizeof accepted[0]; i++) {
+        assert_int_equal(load(&c, accepted[i], path, msg, sizeof msg), 0);
+        if (ctl_config_finish(&c, msg, sizeof msg) != 0)
+            fail_msg("%s refused: %s", accepted[i], msg);
+    }
+    /* 63 characters in all fit */
+    snprintf(text, sizeof text, "[vision]\nleft = %.63s\nright = %.63s\n", long_name, long_name);
+    assert_int_equal(load(&c, text, path, msg, sizeof msg), 0);
+    assert_int_equal(ctl_config_finish(&c, msg, sizeof msg), 0);
+}
+
+/* ---- ranges and the file itself ---------------------------------------------------- */
+
+static void ranges_and_numbers(void **state)
+{
+    (void)state;
+    static ctl_config c;
+    char msg[300];
+    ctl_config_default(&c);
+    /* a following-error limit of 0 faults on any error: the range is > 0 */
+    assert_int_not_equal(ctl_config_set(&c, "safety", "following_error_deg", "0", msg, sizeof msg), 0);
+    hx_assert_contains(msg, "following_error_deg");
+    assert_int_equal(ctl_config_set(&c, "safety", "following_error_deg", "0.001", msg, sizeof msg), 0);
+    assert_int_equal(ctl_config_set(&c, "safety", "following_error_deg", "360", msg, sizeof msg), 0);
+    /* 2^32 + 1 is a whole number, beyond 1..65535 */
+    assert_int_not_equal(ctl_config_set(&c, "bus", "heartbeat_ms", "4294967297", msg, sizeof msg), 0);
+    hx_assert_contains(msg, "heartbeat_ms: 4294967297 is outside 1..65535");
+    assert_int_not_equal(ctl_config_set(&c, "bus", "heartbeat_ms", "-4294967297", msg, sizeof msg), 0);
+    hx_assert_contains(msg, "is outside 1..65535");
+    assert_int_not_equal(ctl_config_set(&c, "bus", "heartbeat_ms", "1.5", msg, sizeof msg), 0);
+    hx_assert_contains(msg, "not a whole number");
+    assert_int_not_equal(ctl_config_set(&c, "bus", "heartbeat_ms", "many", msg, sizeof msg), 0);
+    hx_assert_contains(msg, "not a whole number");
+}
+
+static void file_form(void **state)
+{
+    (void)state;
+    static ctl_config c;
+    char msg[600], path[PATH_MAX], want[PATH_MAX + 100];
+    /* a key before any section: named, with its line */
+    assert_int_not_equal(load(&c, "; top\nrate_hz = 500\n[loop]\n", path, msg, sizeof msg), 0);
+    snprintf(want, sizeof want, "%s:2: ", path);
+    hx_assert_contains(msg, want);
+    hx_assert_contains(msg, "rate_hz");
+    /* a UTF-8 byte-order mark is no part of the first line, nor a line */
+    assert_int_equal(load(&c, "\xEF\xBB\xBF[bus]\nheartbeat_ms = 120\nheartbeat_timeout_ms = 200\n",
+                          path, msg, sizeof msg), 0);
+    assert_int_equal(c.heartbeat_ms, 120);
+    assert_int_equal(ctl_config_key(&c, "bus", "heartbeat_ms")->line, 2u);
+    /* lines of up to 1024 bytes (--help, apps/hexa-ctl.ini), the '\n' not
+     * counted: a comment of 1024 is read, one of 1025 refused at its line,
+     * before a bad key after it and whatever its section's name */
+    static char text[4000];
+    char x[1100];
+    memset(x, 'x', sizeof x);
+    snprintf(text, sizeof text, "[bus]\n; %.1022s\nheartbeat_ms = 120\n", x);
+    assert_int_equal(load(&c, text, path, msg, sizeof msg), 0);
+    assert_int_equal(c.heartbeat_ms, 120);
+    snprintf(text, sizeof text, "[bus]\n; %.1022s\n; %.1023s\nbogus = 1\n", x, x);
+    assert_int_not_equal(load(&c, text, path, msg, sizeof msg), 0);
+    snprintf(want, sizeof want, "%s:3: ", path);
+    hx_assert_contains(msg, want);
+    hx_assert_contains(msg, "1024");
+    snprintf(text, sizeof text, "[%.1023s]\nk = 1\n", x);
+    assert_int_not_equal(load(&c, text, path, msg, sizeof msg), 0);
+    snprintf(want, sizeof want, "%s:1: ", path);
+    hx_assert_contains(msg, want);
+    hx_assert_contains(msg, "1024");
+}
+
 /* each case in a scratch folder of its own */
 static const struct CMUnitTest tests[] = {
     cmocka_unit_test_setup_teardown(duration_and_settle_have_one_range, make_dir, remove_dir),
@@ -291,8 +422,12 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test_setup_teardown(node_list_accepts_decimal_and_hex, make_dir, remove_dir),
     cmocka_unit_test_setup_teardown(geometry_error_names_the_key_and_line, make_dir, remove_dir),
     cmocka_unit_test_setup_teardown(cross_checks_name_a_line, make_dir, remove_dir),
+    cmocka_unit_test_setup_teardown(never_seen_window, make_dir, remove_dir),
     cmocka_unit_test_setup_teardown(pid_step_is_the_sync_period, make_dir, remove_dir),
     cmocka_unit_test_setup_teardown(pid_settings_in_range_are_taken, make_dir, remove_dir),
+    cmocka_unit_test_setup_teardown(impossible_camera_names_are_refused, make_dir, remove_dir),
+    cmocka_unit_test_setup_teardown(ranges_and_numbers, make_dir, remove_dir),
+    cmocka_unit_test_setup_teardown(file_form, make_dir, remove_dir),
 };
 
 HX_TEST_MAIN("ctl_config", tests)

@@ -10,10 +10,14 @@
 
 #include "../../apps/hexa-ctl-src/sequencer.h"
 
+#include "hexavis/kinematics.h"
 #include "hexavis/status.h"
 
 #include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 static const double DT = 0.002; /* 500 Hz */
 
@@ -295,6 +299,119 @@ static void no_camera_is_one_try_per_target(void **state)
     assert_int_equal(asked, 4);
 }
 
+/* ---- the reachability check made before the bus ---------------------------- */
+
+/* c from text in a scratch file (path: its name), finished as hexa-ctl does. */
+static void load_text(ctl_config *c, const char *text, char *path, size_t path_size)
+{
+    snprintf(path, path_size, "/tmp/test_ctl_seq-XXXXXX");
+    int fd = mkstemp(path);
+    assert_true(fd >= 0);
+    FILE *f = fdopen(fd, "w");
+    assert_non_null(f);
+    assert_true(fputs(text, f) >= 0);
+    assert_int_equal(fclose(f), 0);
+    char msg[400];
+    ctl_config_default(c);
+    int rc = ctl_config_load(c, path, msg, sizeof msg);
+    unlink(path);
+    if (rc != 0)
+        fail_msg("%s", msg);
+    if (ctl_config_finish(c, msg, sizeof msg) != 0)
+        fail_msg("%s", msg);
+}
+
+/* The level pose at radius r_mm, angle deg round the centre, at home height. */
+static hx_pose on_circle(const ctl_config *c, double r_mm, double deg)
+{
+    double a = deg * M_PI / 180.0;
+    hx_pose p = c->geom.home;
+    p.x_mm += (float)(r_mm * cos(a));
+    p.y_mm += (float)(r_mm * sin(a));
+    return p;
+}
+
+static void helix_is_checked_along_its_whole_path(void **state)
+{
+    (void)state;
+    static ctl_config c;
+    char path[64], msg[600], want[200];
+    float th[CTL_ARMS];
+    static const char *const turns[] = {"1", "100", "37.5"};
+    for (size_t i = 0; i < sizeof turns / sizeof turns[0]; i++) {
+        char text[200];
+        snprintf(text, sizeof text, "; helix\n[trajectory]\nmode = helix\nhelix_radius_mm = 109\n"
+                 "helix_height_mm = 0\nhelix_turns = %s\n", turns[i]);
+        load_text(&c, text, path, sizeof path);
+        if (i == 0) {
+            /* At 109 mm round home, 7.2 deg from +x is out of reach (arm 6's
+             * rod cone), while 0 and 180 deg, all that 201 points spread
+             * over 100 turns ever looked at, are within it. */
+            hx_pose out = on_circle(&c, 109.0, 7.2), a = on_circle(&c, 109.0, 0.0),
+                    b = on_circle(&c, 109.0, 180.0);
+            assert_int_equal(hx_kin_inverse(&c.geom, &out, th, NULL), HX_EUNREACHABLE);
+            assert_int_equal(hx_kin_inverse(&c.geom, &a, th, NULL), HX_OK);
+            assert_int_equal(hx_kin_inverse(&c.geom, &b, th, NULL), HX_OK);
+        }
+        /* height 0: every turn runs round that circle */
+        const ctl_key_set *culprit = NULL;
+        if (ctl_seq_check_reach(&c, msg, sizeof msg, &culprit) == 0)
+            fail_msg("a helix of %s turns through an unreachable pose accepted", turns[i]);
+        snprintf(want, sizeof want, "%s:4: [trajectory] helix_radius_mm = 109", path);
+        hx_assert_contains(msg, want);
+        hx_assert_contains(msg, "helix_turns");
+        assert_non_null(culprit);
+        assert_string_equal(culprit->key, "helix_radius_mm");
+        assert_int_equal(culprit->line, 4u);
+    }
+    /* 40 mm round home is reachable all the way round (every 0.1 deg here) */
+    load_text(&c, "[trajectory]\nmode = helix\nhelix_radius_mm = 40\nhelix_height_mm = 0\n"
+              "helix_turns = 100\n", path, sizeof path);
+    for (int k = 0; k < 3600; k++) {
+        hx_pose p = on_circle(&c, 40.0, 0.1 * k);
+        assert_int_equal(hx_kin_inverse(&c.geom, &p, th, NULL), HX_OK);
+    }
+    const ctl_key_set *culprit;
+    if (ctl_seq_check_reach(&c, msg, sizeof msg, &culprit) != 0)
+        fail_msg("a reachable helix refused: %s", msg);
+}
+
+static void sweep_and_target_name_their_keys(void **state)
+{
+    (void)state;
+    static ctl_config c;
+    char path[64], msg[600], want[200];
+    float th[CTL_ARMS];
+    hx_kin_diag d;
+    /* the lowest pose, 200 mm below home (20 mm up): no arm angle there at
+     * all, so the library has no theta to give (NaN) */
+    load_text(&c, "[trajectory]\nmode = sweep\nsweep_half_mm = 200\n", path, sizeof path);
+    hx_pose low = c.geom.home;
+    low.z_mm -= 200.0f;
+    assert_int_equal(hx_kin_inverse(&c.geom, &low, th, &d), HX_EUNREACHABLE);
+    assert_int_equal(d.reason, HX_KIN_NO_SOLUTION);
+    const ctl_key_set *culprit = NULL;
+    assert_int_not_equal(ctl_seq_check_reach(&c, msg, sizeof msg, &culprit), 0);
+    snprintf(want, sizeof want, "%s:3: [trajectory] sweep_half_mm = 200", path);
+    hx_assert_contains(msg, want);
+    if (strstr(msg, "nan") != NULL)
+        fail_msg("'%s' shows a NaN", msg);
+    assert_non_null(culprit);
+    assert_string_equal(culprit->key, "sweep_half_mm");
+    /* a p2p target set on the command line: the key, with no line */
+    ctl_config_default(&c);
+    char m[300];
+    assert_int_equal(ctl_config_set(&c, "trajectory", "target", "200,0,200,0,0,0", m, sizeof m), 0);
+    assert_int_equal(ctl_config_finish(&c, m, sizeof m), 0);
+    hx_pose far = {200.0f, 0.0f, 200.0f, 0.0f, 0.0f, 0.0f};
+    assert_int_equal(hx_kin_inverse(&c.geom, &far, th, NULL), HX_EUNREACHABLE);
+    assert_int_not_equal(ctl_seq_check_reach(&c, msg, sizeof msg, &culprit), 0);
+    hx_assert_contains(msg, "[trajectory] target = 200,0,200,0,0,0");
+    assert_non_null(culprit);
+    assert_string_equal(culprit->key, "target");
+    assert_int_equal(culprit->line, 0u);
+}
+
 static const struct CMUnitTest tests[] = {
     cmocka_unit_test(p2p_without_vision_is_move_then_settle),
     cmocka_unit_test(p2p_hybrid_cancels_the_bias),
@@ -304,6 +421,8 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(helix_hybrid_measures_while_moving),
     cmocka_unit_test(late_reply_is_not_taken),
     cmocka_unit_test(no_camera_is_one_try_per_target),
+    cmocka_unit_test(helix_is_checked_along_its_whole_path),
+    cmocka_unit_test(sweep_and_target_name_their_keys),
 };
 
 HX_TEST_MAIN("ctl_seq", tests)
