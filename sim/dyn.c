@@ -503,13 +503,72 @@ static void place(hx_dyn *d, const float theta[NA], const float omega[NA])
     d->last_h_s = 0.0f;
 }
 
-float hx_dyn_mesh_omega_rad_s(const hx_dyn_config *cfg)
+/* The arm body of the model (dyn.h): the arm and the elbow half of its rod
+ * (coupling or not), pivoted at the motor axis. */
+typedef struct arm_body {
+    float mass_kg;     /* m_a */
+    float com_m;       /* r_a, from the pivot */
+    float pivot_kgm2;  /* i_a, about the pivot: what Box2D is given */
+    float com_kgm2;    /* i_a - m_a r_a², about the centre of mass */
+} arm_body;
+
+static arm_body arm_body_of(const hx_dyn_config *cfg)
 {
     float l_m = cfg->geometry.arm_mm * 1e-3f;
-    float half_rod = 0.5f * cfg->rod_mass_kg; /* the elbow half, coupling or not */
-    float i_a = cfg->arm_mass_kg * l_m * l_m / 3.0f + half_rod * l_m * l_m;
+    float m = cfg->arm_mass_kg, half_rod = 0.5f * cfg->rod_mass_kg;
+    arm_body b;
+    b.mass_kg = m + half_rod;
+    b.com_m = (m * 0.5f * l_m + half_rod * l_m) / b.mass_kg;
+    b.pivot_kgm2 = m * l_m * l_m / 3.0f + half_rod * l_m * l_m;
+    /* the difference worked out, L² m (m + 4 h) / (12 (m + h)) with h the
+     * half rod, so that nothing cancels: the fraction is within 1/12..1/3 */
+    b.com_kgm2 = l_m * l_m * m * ((m + 4.0f * half_rod) / (12.0f * (m + half_rod)));
+    return b;
+}
+
+void hx_dyn_arm_inertia(const hx_dyn_config *cfg, float *pivot_kgm2, float *com_kgm2)
+{
+    arm_body b = arm_body_of(cfg);
+    *pivot_kgm2 = b.pivot_kgm2;
+    *com_kgm2 = b.com_kgm2;
+}
+
+float hx_dyn_mesh_omega_rad_s(const hx_dyn_config *cfg)
+{
+    float i_a = arm_body_of(cfg).pivot_kgm2;
     float i_r = cfg->gear_ratio * cfg->gear_ratio * cfg->rotor_inertia_kgm2;
     return sqrtf(cfg->gear_stiffness_nm_per_rad * (1.0f / i_r + 1.0f / i_a));
+}
+
+/* Settings each within float can still give derived values beyond it (an
+ * overflow to infinity, a reciprocal of a subnormal): what Box2D and the
+ * load solve are given must be finite.  Box2D divides by the masses and
+ * inertias, the arm's weight and its torque m_a g r_a act every substep,
+ * and the reflected rotor inertia is N² J_m.  And the arm's inertia about
+ * its centre of mass must be at least HX_DYN_ARM_INERTIA_RATIO_MIN of that
+ * about the pivot (dyn.h says why). */
+static int check_bodies(const hx_dyn_config *c, const arm_body *a)
+{
+    const float f[] = {a->mass_kg, a->com_m, a->pivot_kgm2, a->com_kgm2, 1.0f / a->mass_kg,
+                       1.0f / a->com_kgm2, a->mass_kg * c->gravity_mps2 * a->com_m,
+                       c->gear_ratio * c->gear_ratio * c->rotor_inertia_kgm2,
+                       1.0f / c->rotor_inertia_kgm2};
+    for (size_t i = 0; i < sizeof f / sizeof f[0]; i++)
+        if (!isfinite(f[i]))
+            return HX_EINVAL;
+    return a->com_kgm2 >= HX_DYN_ARM_INERTIA_RATIO_MIN * a->pivot_kgm2 ? HX_OK : HX_EINVAL;
+}
+
+/* The plate's share, after plate_setup(): its weight and inertia finite. */
+static bool plate_finite(const hx_dyn *d)
+{
+    if (!isfinite(d->plate_mass_kg * d->cfg.gravity_mps2))
+        return false;
+    for (int r = 0; r < 3; r++)
+        for (int k = 0; k < 3; k++)
+            if (!isfinite(d->plate_inertia_kgm2.m[r][k]))
+                return false;
+    return true;
 }
 
 int hx_dyn_create(const hx_dyn_config *cfg, hx_dyn **out)
@@ -527,11 +586,10 @@ int hx_dyn_create(const hx_dyn_config *cfg, hx_dyn **out)
         return rc;
 
     const hx_kin_geometry *g = &cfg->geometry;
-    float l_m = g->arm_mm * 1e-3f;
-    float half_rod = 0.5f * cfg->rod_mass_kg;  /* the elbow half, coupling or not */
-    float m_a = cfg->arm_mass_kg + half_rod;
-    float r_a = (cfg->arm_mass_kg * 0.5f * l_m + half_rod * l_m) / m_a;
-    float i_a = cfg->arm_mass_kg * l_m * l_m / 3.0f + half_rod * l_m * l_m;
+    const arm_body arm = arm_body_of(cfg);
+    rc = check_bodies(cfg, &arm);
+    if (rc != HX_OK)
+        return rc;
     /* explicit mesh spring: ω h <= 0.5 */
     if (hx_dyn_mesh_omega_rad_s(cfg) * cfg->max_substep_s > 0.5f)
         return HX_EINVAL;
@@ -547,16 +605,20 @@ int hx_dyn_create(const hx_dyn_config *cfg, hx_dyn **out)
     }
     d->load_geom.rod_cone_max_rad = 3.14159265f;
     plate_setup(d);
-    d->arm_mass_kg = m_a;
-    d->arm_com_m = r_a;
-    d->arm_inertia_kgm2 = i_a;
+    if (!plate_finite(d)) {
+        free(d);
+        return HX_EINVAL;
+    }
+    d->arm_mass_kg = arm.mass_kg;
+    d->arm_com_m = arm.com_m;
+    d->arm_inertia_kgm2 = arm.pivot_kgm2;
 
     hx_b2_arm_def defs[NA];
     for (int i = 0; i < NA; i++) {
         defs[i].rotor_inertia_kgm2 = cfg->rotor_inertia_kgm2;
-        defs[i].arm_mass_kg = m_a;
-        defs[i].arm_com_m = r_a;
-        defs[i].arm_inertia_kgm2 = i_a;
+        defs[i].arm_mass_kg = arm.mass_kg;
+        defs[i].arm_com_m = arm.com_m;
+        defs[i].arm_inertia_kgm2 = arm.pivot_kgm2;
         defs[i].theta_min_rad = g->theta_min_rad[i];
         defs[i].theta_max_rad = g->theta_max_rad[i];
         defs[i].rotor_coulomb_nm = cfg->motor_coulomb_nm;

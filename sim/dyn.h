@@ -239,12 +239,44 @@ hx_dyn_config hx_dyn_default_config(void);
  * @param out receives the instance; NULL on error
  * @retval HX_OK           *out ready
  * @retval HX_EINVAL       a pointer is NULL, a field is outside its domain,
- *                         or the mesh mode is too stiff for max_substep_s
+ *                         the mesh mode is too stiff for max_substep_s, the
+ *                         arm's inertia about its centre of mass is below
+ *                         HX_DYN_ARM_INERTIA_RATIO_MIN of that about its
+ *                         pivot, or a mass, inertia, weight or reciprocal
+ *                         derived from the fields (m_a, r_a, I_a, N² J_m,
+ *                         1/J_m, m_a g r_a, the plate's m_p g and I_P) is not
+ *                         finite as a float
  * @retval HX_ENONFINITE   a field is NaN or infinite
  * @retval HX_EUNREACHABLE the home pose is not reachable
  * @retval HX_ENOSPC       out of memory
  */
 int hx_dyn_create(const hx_dyn_config *cfg, hx_dyn **out);
+
+/**
+ * The least ratio of the arm's inertia about its centre of mass,
+ * I_a - m_a r_a², to its inertia about the pivot, I_a, that
+ * hx_dyn_create() takes.  Box2D is given I_a and subtracts m_a r_a² itself
+ * in single precision, which loses a few 1e-7 of I_a: an arm much lighter
+ * than the elbow half of its rod, whose inertia about its centre of mass
+ * is then about I_a m_arm / (1.5 m_rod), would keep only rounding of it,
+ * or nothing (Box2D requires it > 0).  1e-3 keeps it to better than
+ * 0.1 % and asks for an arm of at least about 0.15 % of the rod's mass:
+ * the ratio, m (m + 4h) / (4 (m + h) (m + 3h)) with m = m_arm and
+ * h = m_rod / 2, depends on the two masses alone, and is 1e-3 at
+ * m = h (√(4 + 12e-3 / 0.996) - 2) = 1.505e-3 m_rod, 7.53e-5 kg for the
+ * default rod.
+ */
+#define HX_DYN_ARM_INERTIA_RATIO_MIN 1e-3f
+
+/**
+ * @brief The arm body's inertia (the arm and the elbow half of its rod, see
+ *        the model), kg m²: about its pivot, I_a = m_arm L²/3 + m_rod/2 L²,
+ *        and about its own centre of mass, I_a - m_a r_a², computed as
+ *        L² m_arm (m_arm + 2 m_rod) / (12 (m_arm + m_rod/2)), where nothing
+ *        cancels.  For fields within their domains; where the masses are
+ *        too large for a float either may be infinite, the second NaN.
+ */
+void hx_dyn_arm_inertia(const hx_dyn_config *cfg, float *pivot_kgm2, float *com_kgm2);
 
 /**
  * @brief ω of the gear mesh mode at home, rad/s, whose ω max_substep_s

@@ -15,6 +15,7 @@
 #include "hexavis/drivers/can_socketcan.h"
 #include "hexavis/drivers/clock_posix.h"
 #include "hexavis/drivers/host_file.h"
+#include "hexavis/drivers/host_out.h"
 #include "hexavis/hal/can.h"
 #include "hexavis/status.h"
 
@@ -63,7 +64,7 @@ typedef struct sim {
     const hx_clock *clk;
     hx_truth_writer truth;
     bool truth_open;
-    hx_truth_csv csv;     /* --truth-csv; csv.f NULL: none */
+    hx_truth_csv csv;     /* --truth-csv; csv.out.f NULL: none */
     uint64_t steps;
     uint64_t sim_ns;      /* simulated time: steps x step */
     uint64_t t0_mono_ns;
@@ -83,7 +84,7 @@ static void usage(FILE *out)
             "\n"
             "Options (the command line overrides the config file, which overrides the\n"
             "defaults; sim/hexa-sim.ini documents every setting):\n"
-            "  -c, --config FILE       read settings from an INI file\n"
+            "  -c, --config FILE       read settings from an INI file (see Config file)\n"
             "  -i, --iface IFACE       CAN interface (default vcan0)\n"
             "      --nodes LIST        six node-IDs, arm 1..6 (default 1,2,3,4,5,6)\n"
             "      --mode MODE         realtime (default): a physics step every step_us by\n"
@@ -127,6 +128,10 @@ static void usage(FILE *out)
             "errors), or 0x hexadecimal; each option has the range of its key in the\n"
             "file, and a value outside it is an error, as is a torque not finite as a\n"
             "float (1e99).  Errors name the option, or the file, line and key.\n"
+            "\n"
+            "Config file.  At most 65536 bytes (64 KiB, as hexa-ctl's), each line at\n"
+            "most 1024 bytes before its newline; a larger file or a longer line is exit\n"
+            "status 2, naming the file (and the line).\n"
             "\n");
     fprintf(out,
             "Time.  Realtime: the drives (heartbeat 0x1017, SDO timeouts) run on the\n"
@@ -149,17 +154,24 @@ static void usage(FILE *out)
             "same state).  Plate pose in {O} (Z-Y-X Euler), true arm angles after the\n"
             "gearbox, motor shaft angles divided by the gear ratio (what 0x6064 counts,\n"
             "floor(motor_deg / 360 x encoder_counts_per_rev x gear_ratio)); pose_valid 0\n"
-            "when forward kinematics failed in the last step.  Written as FILE.part,\n"
-            "renamed to FILE when the simulator stops (SIGTERM/SIGINT or an error; not\n"
-            "after --die-after-ms, which leaves FILE.part; nor when the rename fails,\n"
-            "which leaves FILE.part and says so).\n"
+            "when forward kinematics failed in the last step.\n");
+    fprintf(out,
+            "Written to .FILE.part-XXXXXX beside FILE (beside the file it names when\n"
+            "FILE is a link; XXXXXX unique to the run, so that no run touches what\n"
+            "another left), created with the header before the bus is opened, and\n"
+            "renamed over FILE when the simulator stops (SIGTERM/SIGINT or a runtime\n"
+            "error).  A run that ends before it is ready, or whose write fails, removes\n"
+            "it and leaves FILE as it was; --die-after-ms leaves it, with the rows up to\n"
+            "then, and so does a rename that fails, which names it.  A FILE that is not\n"
+            "a regular file (/dev/null, a FIFO) is written directly.\n"
             "\n"
             "Once the bus is open and the boot-ups are sent, one line goes to stdout:\n"
             "  " PROG ": ready, nodes 1,2,3,4,5,6 on vcan0, lockstep\n"
             "SIGTERM/SIGINT stop it (status 0); SIGUSR1/SIGUSR2 trigger the faults\n"
             "configured for them.  Exit status: 0 stopped, 1 runtime error (a truth CSV\n"
-            "write or rename failing too), 2 bad configuration or usage (a truth CSV\n"
-            "that is a directory or cannot be created too).\n");
+            "write or rename failing too, and --help's text not written), 2 bad\n"
+            "configuration or usage (a truth CSV that is a directory, cannot be created\n"
+            "or takes no write, such as /dev/full, too).\n");
 }
 
 /* The long options' values are none of the short options' characters, so
@@ -237,6 +249,12 @@ static int configure(hx_sim_config *c, int argc, char **argv)
             file = optarg;
         else if (o == 'h') {
             usage(stdout);
+            /* a help that did not reach its reader (a full disk) is a failure */
+            int out_rc = hx_host_stdout_status(true);
+            if (out_rc != 0) {
+                fprintf(stderr, PROG ": --help: standard output: %s\n", strerror(-out_rc));
+                exit(1);
+            }
             exit(0);
         } else if (o == '?' || o == ':')
             return bad_option(o, argv);
@@ -247,7 +265,12 @@ static int configure(hx_sim_config *c, int argc, char **argv)
     if (file != NULL) {
         char *text = NULL;
         size_t len = 0;
-        int rc = hx_host_read_file(file, 0, &text, &len);
+        int rc = hx_host_read_file(file, HX_SIM_CONFIG_MAX_BYTES, &text, &len);
+        if (rc == -EFBIG) {
+            fprintf(stderr, PROG ": config file %s: larger than %u bytes, the most a config "
+                    "file may have\n", file, HX_SIM_CONFIG_MAX_BYTES);
+            return 2;
+        }
         if (rc != 0) {
             fprintf(stderr, PROG ": cannot read config file %s: %s\n", file, strerror(-rc));
             return 2;
@@ -321,15 +344,16 @@ static void csv_row(sim *s)
     hx_dyn_state st;
     hx_dyn_get_state(s->dyn, &st);
     const double deg = 57.29577951308232;
-    fprintf(s->csv.f, "%llu,%.6f,%.5f,%.5f,%.5f,%.6f,%.6f,%.6f", (unsigned long long)s->syncs,
+    FILE *f = s->csv.out.f;
+    fprintf(f, "%llu,%.6f,%.5f,%.5f,%.5f,%.6f,%.6f,%.6f", (unsigned long long)s->syncs,
             (double)s->sim_ns * 1e-9, (double)st.plate.x_mm, (double)st.plate.y_mm,
             (double)st.plate.z_mm, st.plate.alpha_rad * deg, st.plate.beta_rad * deg,
             st.plate.gamma_rad * deg);
     for (int i = 0; i < HX_DYN_ARMS; i++)
-        fprintf(s->csv.f, ",%.7f", st.arm_rad[i] * deg);
+        fprintf(f, ",%.7f", st.arm_rad[i] * deg);
     for (int i = 0; i < HX_DYN_ARMS; i++)
-        fprintf(s->csv.f, ",%.7f", st.motor_rad[i] * deg / (double)s->cfg.dyn.gear_ratio);
-    fprintf(s->csv.f, ",%d\n", st.plate_ok ? 1 : 0);
+        fprintf(f, ",%.7f", st.motor_rad[i] * deg / (double)s->cfg.dyn.gear_ratio);
+    fprintf(f, ",%d\n", st.plate_ok ? 1 : 0);
 }
 
 /* Every node sees every frame and keeps what its COB-IDs address (NMT and
@@ -338,7 +362,7 @@ static void csv_row(sim *s)
 static void route(sim *s, const hx_can_frame *f)
 {
     if (is_sync(s, f)) {
-        if (s->csv.f != NULL)
+        if (s->csv.out.f != NULL)
             csv_row(s);
         s->syncs++;
     }
@@ -446,8 +470,8 @@ static void check_faults(sim *s)
             activate(s, k);
     }
     if (s->cfg.die_after_ms != 0 && s->sim_ns >= s->cfg.die_after_ms * 1000000u) {
-        if (s->csv.f != NULL)
-            fflush(s->csv.f); /* FILE.part up to here, for a post-mortem */
+        if (s->csv.out.f != NULL)
+            fflush(s->csv.out.f); /* the temporary up to here, for a post-mortem */
         fflush(stdout);
         fflush(stderr);
         raise(SIGKILL);

@@ -651,6 +651,37 @@ static int faults_check(const ini_ctx *x, char *err, size_t n)
 }
 
 /*
+ * The arm's inertia about its centre of mass against the pivot's
+ * (HX_DYN_ARM_INERTIA_RATIO_MIN, sim/dyn.h): it depends on the two masses
+ * alone, so the message names arm_mass_kg, or rod_mass_kg when only that
+ * is in the file, with the least arm mass the rod allows, the root of
+ * m (m + 4h) = 4 ratio (m + h) (m + 3h), h the half rod.
+ */
+static int arm_inertia_check(const ini_ctx *x, char *err, size_t n)
+{
+    const hx_dyn_config *c = &x->c->dyn;
+    float pivot, com;
+    hx_dyn_arm_inertia(c, &pivot, &com);
+    if (!isfinite(pivot) || !isfinite(com) || com >= HX_DYN_ARM_INERTIA_RATIO_MIN * pivot)
+        return 0;
+    const double ratio = (double)HX_DYN_ARM_INERTIA_RATIO_MIN;
+    const double least = 0.5 * (double)c->rod_mass_kg *
+                         (sqrt(4.0 + 12.0 * ratio / (1.0 - 4.0 * ratio)) - 2.0);
+    unsigned arm_line = key_line(x, "arm_mass_kg"), rod_line = key_line(x, "rod_mass_kg");
+    bool arm = arm_line != 0 || rod_line == 0;
+    msg(err, n, "%s:%u: [dynamics] %s %g %s %g): the arm's inertia about its centre of "
+        "mass, %.3g kg m^2, must be positive and at least %g of that about its pivot, %.3g kg "
+        "m^2, for Box2D's single precision (sim/dyn.h); arm_mass_kg at least %.3g here",
+        x->file, arm ? arm_line : rod_line, arm ? "arm_mass_kg" : "rod_mass_kg",
+        (double)(arm ? c->arm_mass_kg : c->rod_mass_kg),
+        arm ? "is too light for the elbow half of its rod (rod_mass_kg"
+            : "is too heavy for its arm (arm_mass_kg",
+        (double)(arm ? c->rod_mass_kg : c->arm_mass_kg), (double)com, ratio, (double)pivot,
+        least);
+    return -1;
+}
+
+/*
  * hx_dyn_create() takes the [dynamics] and [geometry] keys together: its
  * limit on the substep (the gear mesh mode, sim/dyn.h) involves several of
  * them.  Ask it; when it refuses, the longest substep the mode allows is
@@ -665,6 +696,8 @@ static int dyn_check(const ini_ctx *x, char *err, size_t n)
     hx_dyn_destroy(d);
     if (rc == HX_OK)
         return 0;
+    if (arm_inertia_check(x, err, n) != 0)
+        return -1;
     hx_dyn_config p = x->c->dyn;
     const float omega = hx_dyn_mesh_omega_rad_s(&p);
     float good = 0.0f;
@@ -711,6 +744,24 @@ static int dyn_check(const ini_ctx *x, char *err, size_t n)
     return -1;
 }
 
+/* The length of text before its first line longer than HX_SIM_INI_LINE_MAX
+ * bytes, and that line's number in *line; len and 0 when there is none. */
+static size_t before_long_line(const char *text, size_t len, unsigned *line)
+{
+    size_t start = 0;
+    *line = 1;
+    for (size_t i = 0; i < len; i++) {
+        if (text[i] == '\n') {
+            start = i + 1;
+            ++*line;
+        } else if (i - start >= HX_SIM_INI_LINE_MAX) {
+            return start;
+        }
+    }
+    *line = 0;
+    return len;
+}
+
 int hx_sim_config_ini(hx_sim_config *c, const char *file, const char *text, size_t len,
                       char *err, size_t err_size)
 {
@@ -718,9 +769,19 @@ int hx_sim_config_ini(hx_sim_config *c, const char *file, const char *text, size
     memset(&x, 0, sizeof x);
     x.c = c;
     x.file = file;
-    char scratch[1024];
+    /* hx_ini_parse() needs room for the section name (itself on a line) and
+     * the line: with lines cut at HX_SIM_INI_LINE_MAX it never runs out,
+     * so the one limit is that, stated, not its buffer's. */
+    char scratch[2 * HX_SIM_INI_LINE_MAX + 2];
+    unsigned long_line;
+    size_t upto = before_long_line(text, len, &long_line);
     hx_ini_error ie = {0, NULL};
-    int rc = hx_ini_parse(text, len, scratch, sizeof scratch, on_key, &x, &ie);
+    int rc = hx_ini_parse(text, upto, scratch, sizeof scratch, on_key, &x, &ie);
+    if (rc == HX_OK && long_line != 0) {
+        msg(err, err_size, "%s:%u: line longer than %u bytes, the most a line of hexa-sim's "
+            "config file may have", file, long_line, HX_SIM_INI_LINE_MAX);
+        return -1;
+    }
     if (rc != HX_OK) {
         const char *why =
             x.why[0] != '\0' ? x.why : (ie.what != NULL ? ie.what : hx_status_str(rc));
@@ -810,8 +871,9 @@ static int substeps_check(const hx_sim_config *c, char *err, size_t err_size)
     return -1;
 }
 
-/* The CSV is written as FILE.part and renamed to FILE at the end, which
- * cannot replace a directory: refused before the run rather than after. */
+/* The CSV is written beside FILE and renamed over it at the end, which
+ * cannot replace a directory: refused here, naming the setting, rather
+ * than when the CSV is opened. */
 static int csv_check(const hx_sim_config *c, char *err, size_t err_size)
 {
     struct stat st;

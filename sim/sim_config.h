@@ -14,8 +14,15 @@
 
 #define HX_SIM_NODES HX_DYN_ARMS /* one drive per arm */
 #define HX_SIM_FAULTS_MAX 16
-#define HX_SIM_ERR_MAX 320
+#define HX_SIM_ERR_MAX 640 /* a file name and a check across keys with its numbers */
 #define HX_SIM_PATH_MAX 256 /* truth_csv, with the terminating NUL */
+/* The largest config file hexa-sim reads, bytes: hexa-ctl's figure (64 KiB,
+ * apps/hexa-ctl-src/config.c), some 20 times the shipped file, so that a
+ * wrong -c (/dev/zero, a log) fails at once instead of filling memory. */
+#define HX_SIM_CONFIG_MAX_BYTES 65536u
+/* The longest line of a config file, bytes before its newline: one limit
+ * for every line, whatever section it is in. */
+#define HX_SIM_INI_LINE_MAX 1024u
 /* The largest simulated time in ms (die_after_ms, a fault's at): its ns
  * must fit the uint64_t simulated clock. */
 #define HX_SIM_MS_MAX (UINT64_MAX / 1000000u)
@@ -103,8 +110,10 @@ float hx_sim_step_s(const hx_sim_config *c);
  * hx_sim_origin) for hx_sim_config_check().  Every value is checked where it
  * is read, and the checks that involve several keys of the file (faults'
  * numbering and EMCY codes, [geometry], the [dynamics] as hx_dyn_create()
- * takes them) at the end.  On failure err gets "FILE:LINE: [section] key
- * ..." and the return value is non-zero.
+ * takes them) at the end.  A line longer than HX_SIM_INI_LINE_MAX bytes is
+ * an error where it stands (the lines before it are read first).  On
+ * failure err gets "FILE:LINE: [section] key ..." and the return value is
+ * non-zero.
  */
 int hx_sim_config_ini(hx_sim_config *c, const char *file, const char *text, size_t len,
                       char *err, size_t err_size);

@@ -1,46 +1,54 @@
 /* The truth CSV; see truth_csv.h. */
 #include "truth_csv.h"
 
-#include <errno.h>
+#include "dyn.h"
+
+#include <stdio.h>
 #include <string.h>
 
 int hx_truth_csv_open(hx_truth_csv *c, const char *name, char *msg, size_t msg_size)
 {
-    snprintf(c->name, sizeof c->name, "%s", name);
-    snprintf(c->part, sizeof c->part, "%s.part", name);
-    c->f = fopen(c->part, "w");
-    if (c->f == NULL) {
-        snprintf(msg, msg_size, "cannot create the truth CSV %s (as %s): %s", c->name, c->part,
-                 strerror(errno));
+    char why[HX_TRUTH_CSV_MSG_MAX];
+    if (hx_host_out_open(&c->out, name, NULL, why, sizeof why) != 0) {
+        snprintf(msg, msg_size, "truth CSV %s", why);
         return -1;
     }
-    setvbuf(c->f, c->buf, _IOFBF, sizeof c->buf);
-    fputs("sync,sim_t_s,x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg", c->f);
+    hx_host_out *o = &c->out;
+    setvbuf(o->f, c->buf, _IOFBF, sizeof c->buf);
+    hx_host_out_printf(o, "sync,sim_t_s,x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg");
     for (int i = 1; i <= HX_DYN_ARMS; i++)
-        fprintf(c->f, ",arm%d_deg", i);
+        hx_host_out_printf(o, ",arm%d_deg", i);
     for (int i = 1; i <= HX_DYN_ARMS; i++)
-        fprintf(c->f, ",motor%d_deg", i);
-    fputs(",pose_valid\n", c->f);
+        hx_host_out_printf(o, ",motor%d_deg", i);
+    hx_host_out_printf(o, ",pose_valid\n");
+    if (hx_host_out_flush(o) != 0) {
+        hx_host_out_error(o, why, sizeof why);
+        snprintf(msg, msg_size, "truth CSV %s", why);
+        hx_host_out_discard(o);
+        return -1;
+    }
     return 0;
 }
 
 int hx_truth_csv_close(hx_truth_csv *c, bool keep, char *msg, size_t msg_size)
 {
-    if (c->f == NULL)
+    hx_host_out *o = &c->out;
+    if (!keep || o->file[0] == '\0') {
+        hx_host_out_discard(o);
         return 0;
-    bool bad = ferror(c->f) != 0;
-    bad |= fclose(c->f) != 0;
-    c->f = NULL;
-    if (keep && !bad) {
-        if (rename(c->part, c->name) == 0)
-            return 0;
-        snprintf(msg, msg_size, "truth CSV %s: cannot rename %s to it (%s): the data is left "
-                 "there", c->name, c->part, strerror(errno));
+    }
+    char why[HX_TRUTH_CSV_MSG_MAX];
+    if (hx_host_out_close(o, why, sizeof why) != 0) {
+        hx_host_out_discard(o);
+        snprintf(msg, msg_size, "truth CSV %s%s", why,
+                 o->direct ? "" : " (the file is as it was, the rows written are removed)");
         return -1;
     }
-    remove(c->part);
-    if (!keep)
+    if (hx_host_out_commit(o, why, sizeof why) == 0)
         return 0;
-    snprintf(msg, msg_size, "truth CSV %s: write failed (%s removed)", c->name, c->part);
+    /* a rename that failed leaves the temporary pending; a directory sync
+     * that failed, nothing: the CSV is in place */
+    snprintf(msg, msg_size, "truth CSV %s%s", why,
+             o->file[0] != '\0' ? ": the run's data is left there" : "");
     return -1;
 }

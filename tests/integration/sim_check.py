@@ -437,9 +437,13 @@ def config_checks(a):
     finally:
         rc, err = sim.stop()
         net.disconnect()
-    part = csv + ".part"
-    check(rc == 1 and part in err and os.path.isfile(part) and os.path.getsize(part) > 0,
-          f"truth CSV not renamed: status {rc}, {csv}.part kept and named: {err.strip()!r}")
+    # hx_host_out's temporary, DIR/.NAME.part-XXXXXX: exactly one kept, named
+    d, base = os.path.split(csv)
+    parts = [os.path.join(d, f) for f in os.listdir(d) if f.startswith("." + base + ".part-")]
+    check(rc == 1 and len(parts) == 1 and parts[0] in err and os.path.isfile(parts[0])
+          and os.path.getsize(parts[0]) > 0,
+          f"truth CSV not renamed: status {rc}, its temporary kept and named ({parts}): "
+          f"{err.strip()!r}")
 
 
 # ---------------------------------------------------------------------------

@@ -68,8 +68,9 @@ run() {
     kill -TERM "$SIM_PID"; wait "$SIM_PID"; local src=$?
     SIM_PID=
     candump_stop
-    check "$mode: SIGTERM: simulator status 0 ($src), $csv written, no .part left" \
-        test $src -eq 0 -a -s "$csv" -a ! -e "$csv.part"
+    local parts=("$(dirname "$csv")/.$(basename "$csv").part-"*)
+    check "$mode: SIGTERM: simulator status 0 ($src), $csv written, no temporary left" \
+        test $src -eq 0 -a -s "$csv" -a ! -e "${parts[0]}"
 }
 
 # ---- 2. and 3.: run both, then compare (one Python: it starts slowly in the guest)

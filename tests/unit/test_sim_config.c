@@ -352,6 +352,47 @@ static void substep_limit_names_line_and_key(void **state)
     assert_int_equal(ini(text), 0);
 }
 
+/* sim/dyn.h: the arm's inertia about its centre of mass must be at least
+ * 1e-3 of that about its pivot; by hand the ratio
+ * m (m + 4h) / (4 (m + h) (m + 3h)), h the half rod, is 1.3e-8 for an arm
+ * of 1e-9 kg on the default rod (which Box2D aborted on) and 8.0e-5 for the
+ * default arm on a rod of 1000 kg; the least arm for the default rod is
+ * 0.025 (sqrt(4 + 12e-3 / 0.996) - 2) = 7.52e-5 kg. */
+static void arm_lighter_than_its_rod_allows_names_its_key(void **state)
+{
+    (void)state;
+    ini_rejects("[dynamics]\narm_mass_kg = 1e-9\n", 2, "[dynamics] arm_mass_kg");
+    assert_has(err, "centre of mass");
+    assert_has(err, "7.52e-05");
+    ini_rejects("[dynamics]\narm_mass_kg = 1e-9\nrod_mass_kg = 0.05\n", 2,
+                "[dynamics] arm_mass_kg");
+    ini_rejects("; a heavy rod\n[dynamics]\nrod_mass_kg = 1000\n", 3, "[dynamics] rod_mass_kg");
+    assert_has(err, "centre of mass");
+    assert_int_equal(ini("[dynamics]\narm_mass_kg = 7.7e-5\n"), 0);
+}
+
+/* A config line is at most 1024 bytes before its newline (--help,
+ * sim/hexa-sim.ini), in whatever section; the lines before a longer one
+ * are read first. */
+static void line_limit_is_1024_bytes(void **state)
+{
+    (void)state;
+    static char text[4096];
+    char line[1100];
+    memset(line, 'x', sizeof line);
+    line[0] = ';';
+    line[1024] = '\0';
+    snprintf(text, sizeof text, "%s\n[disturbances]\n%s\nvib_torque_nm = 0\n", line, line);
+    assert_int_equal(ini(text), 0);
+    hx_assert_near(cfg.dyn.vib_torque_nm, 0.0, 0.0);
+    line[1024] = 'x';
+    line[1025] = '\0';
+    snprintf(text, sizeof text, "[disturbances]\n\n%s\n", line);
+    ini_rejects(text, 3, "1024 bytes");
+    snprintf(text, sizeof text, "[sim]\nmdoe = lockstep\n%s\n", line);
+    ini_rejects(text, 2, "mdoe");
+}
+
 static void defaults_and_shipped_values_pass(void **state)
 {
     (void)state;
@@ -506,6 +547,8 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(field_errors_name_line_and_key),
     cmocka_unit_test(fault_node_names_its_line),
     cmocka_unit_test(substep_limit_names_line_and_key),
+    cmocka_unit_test(arm_lighter_than_its_rod_allows_names_its_key),
+    cmocka_unit_test(line_limit_is_1024_bytes),
     cmocka_unit_test(defaults_and_shipped_values_pass),
     cmocka_unit_test(fault_code_zero_rejected_missing_code_defaulted),
     cmocka_unit_test(truth_name_has_one_slash),

@@ -791,6 +791,93 @@ static void bad_arguments_are_rejected(void **state)
     hx_dyn_destroy(NULL);
 }
 
+/* ---- the arm body Box2D is given --------------------------------------- */
+
+/* By hand (dyn.h): the arm body is m_arm uniform over L plus the elbow half
+ * of the rod, h, at L.  Its inertia about the centre of mass is
+ * L² m (m + 4h) / (12 (m + h)), and its ratio to that about the pivot,
+ * m (m + 4h) / (4 (m + h) (m + 3h)), is 1e-3 where
+ * m² + 4h m - 12e-3 h² / 0.996 = 0: m = h (√(4 + 12e-3 / 0.996) - 2),
+ * 7.5245e-5 kg for h = 0.025 kg. */
+#define M_ARM_LEAST (M_ROD_HALF * (sqrt(4.0 + 12e-3 / 0.996) - 2.0))
+
+/* The same ratio by the parallel-axis theorem, in double: a different
+ * route to the hand value above. */
+static double com_to_pivot_ratio(double m, double h)
+{
+    double m_a = m + h, r_a = (m * L_M / 2.0 + h * L_M) / m_a;
+    double i_pivot = m * L_M * L_M / 3.0 + h * L_M * L_M;
+    return (i_pivot - m_a * r_a * r_a) / i_pivot;
+}
+
+static void an_arm_too_light_for_its_rod_is_refused(void **state)
+{
+    (void)state;
+    hx_assert_near(M_ARM_LEAST, 7.5245e-5, 1e-8);
+    hx_assert_near(com_to_pivot_ratio(M_ARM_LEAST, M_ROD_HALF), 1e-3, 1e-9);
+    hx_dyn_config c = hx_dyn_default_config();
+    hx_dyn *d = NULL;
+    /* 1e-9 kg: about the centre of mass 3.3e-12 of 2.5e-4 kg m², which
+     * Box2D's float subtraction loses entirely (it used to abort) */
+    c.arm_mass_kg = 1e-9f;
+    assert_int_equal(hx_dyn_create(&c, &d), HX_EINVAL);
+    assert_null(d);
+    c.arm_mass_kg = (float)(0.98 * M_ARM_LEAST);
+    assert_int_equal(hx_dyn_create(&c, &d), HX_EINVAL);
+    c.arm_mass_kg = (float)(1.02 * M_ARM_LEAST);
+    d = make(&c);
+    hx_dyn_destroy(d);
+    /* the ratio depends on the masses alone: a heavy rod on the default arm
+     * (0.12 kg needs a rod of at most 0.12 / 1.505e-3 = 79.7 kg) */
+    c = hx_dyn_default_config();
+    c.rod_mass_kg = 82.0f;
+    assert_int_equal(hx_dyn_create(&c, &d), HX_EINVAL);
+    c.rod_mass_kg = 78.0f;
+    d = make(&c);
+    hx_dyn_destroy(d);
+}
+
+static void arm_inertia_by_the_parallel_axis_theorem(void **state)
+{
+    (void)state;
+    hx_dyn_config c = hx_dyn_default_config();
+    float pivot, com;
+    hx_dyn_arm_inertia(&c, &pivot, &com);
+    /* 0.12 x 0.01 / 3 + 0.025 x 0.01 */
+    hx_assert_near(pivot, 6.5e-4, 6.5e-4 * 1e-6);
+    hx_assert_near(com, 6.5e-4 * com_to_pivot_ratio(M_ARM, M_ROD_HALF), 1.52e-4 * 1e-5);
+    c.arm_mass_kg = 1e-9f;
+    hx_dyn_arm_inertia(&c, &pivot, &com);
+    /* L² m (m + 4h) / (12 (m + h)) = 0.01 x 1e-9 x 0.1 / 0.3 */
+    hx_assert_near(com, 3.33333e-12, 3.33333e-12 * 1e-5);
+    hx_assert_near(com / pivot, com_to_pivot_ratio(1e-9, M_ROD_HALF), 1.3e-8 * 1e-4);
+}
+
+/* Settings each within float whose products are not: Box2D and the load
+ * solve would get infinities. */
+static void derived_masses_beyond_float_are_refused(void **state)
+{
+    (void)state;
+    hx_dyn *d = NULL;
+    hx_dyn_config c = hx_dyn_default_config();
+    c.arm_mass_kg = 3e38f; /* its weight, 2.9e39 N, is beyond FLT_MAX */
+    assert_int_equal(hx_dyn_create(&c, &d), HX_EINVAL);
+    assert_null(d);
+    c = hx_dyn_default_config();
+    c.plate_mass_kg = 3e38f;
+    assert_int_equal(hx_dyn_create(&c, &d), HX_EINVAL);
+    c = hx_dyn_default_config();
+    c.gear_ratio = 1e20f; /* N² = 1e40 */
+    assert_int_equal(hx_dyn_create(&c, &d), HX_EINVAL);
+    c = hx_dyn_default_config();
+    /* N² J_m = 1e-4 kg m², a fine reflected inertia, but Box2D's rotor
+     * gets 1 / J_m = 1e40 */
+    c.gear_ratio = 1e18f;
+    c.rotor_inertia_kgm2 = 1e-40f;
+    assert_int_equal(hx_dyn_create(&c, &d), HX_EINVAL);
+    assert_null(d);
+}
+
 static const struct CMUnitTest tests[] = {
     cmocka_unit_test(torque_step_accelerates_the_known_inertia),
     cmocka_unit_test(saturation_clamps_the_torque),
@@ -810,6 +897,9 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(pid_on_the_encoders_leaves_an_unseen_plate_error),
     cmocka_unit_test(same_seed_same_trace),
     cmocka_unit_test(bad_arguments_are_rejected),
+    cmocka_unit_test(an_arm_too_light_for_its_rod_is_refused),
+    cmocka_unit_test(arm_inertia_by_the_parallel_axis_theorem),
+    cmocka_unit_test(derived_masses_beyond_float_are_refused),
 };
 
 HX_TEST_MAIN("sim_dyn", tests)

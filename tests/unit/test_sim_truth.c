@@ -2,13 +2,15 @@
  * readers in this process on one POSIX shm object, the sequence lock's
  * odd/retry behaviour, and a concurrent writer thread whose samples carry
  * one counter in every field, so a torn copy shows as fields that disagree.
- * Also the truth CSV (sim/truth_csv.h): renamed when whole, left as
- * NAME.part when the rename fails. */
+ * Also the truth CSV (sim/truth_csv.h): renamed when whole, left in its
+ * temporary when the rename fails, never touching what other runs left,
+ * through a link to the file it names, directly to a FIFO. */
 #include "hx_test.h"
 
 #include "truth.h"
 #include "truth_csv.h"
 
+#include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <pthread.h>
@@ -204,10 +206,56 @@ static void a_failed_open_leaves_no_object(void **state)
 
 static hx_truth_csv csv; /* over 1 MiB with its buffer: not on the stack */
 
+#define CSV_HEADER                                                              \
+    "sync,sim_t_s,x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg,arm1_deg,arm2_deg," \
+    "arm3_deg,arm4_deg,arm5_deg,arm6_deg,motor1_deg,motor2_deg,motor3_deg,"      \
+    "motor4_deg,motor5_deg,motor6_deg,pose_valid\n"
+
 static bool exists(const char *path)
 {
     struct stat st;
     return stat(path, &st) == 0;
+}
+
+static void put_file(const char *dir, const char *name, const char *text)
+{
+    char path[128];
+    snprintf(path, sizeof path, "%s/%s", dir, name);
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    assert_true(fputs(text, f) >= 0);
+    assert_int_equal(fclose(f), 0);
+}
+
+/* dir/name holds exactly text. */
+static void assert_file_is(const char *dir, const char *name, const char *text)
+{
+    char path[128], buf[1024];
+    snprintf(path, sizeof path, "%s/%s", dir, name);
+    FILE *f = fopen(path, "r");
+    if (f == NULL)
+        fail_msg("%s: %s", path, strerror(errno));
+    size_t n = fread(buf, 1, sizeof buf - 1, f);
+    fclose(f);
+    buf[n] = '\0';
+    assert_string_equal(buf, text);
+}
+
+/* dir holds exactly these names (sorted, space-separated): nothing stray. */
+static void assert_dir_holds(const char *dir, const char *names)
+{
+    struct dirent **list;
+    int n = scandir(dir, &list, NULL, alphasort);
+    assert_true(n >= 0);
+    char got[512] = "";
+    for (int i = 0; i < n; i++) {
+        const char *e = list[i]->d_name;
+        if (strcmp(e, ".") != 0 && strcmp(e, "..") != 0)
+            snprintf(got + strlen(got), sizeof got - strlen(got), "%s%s", got[0] ? " " : "", e);
+        free(list[i]);
+    }
+    free(list);
+    assert_string_equal(got, names);
 }
 
 static void csv_renamed_when_whole(void **state)
@@ -218,52 +266,135 @@ static void csv_renamed_when_whole(void **state)
     char name[64], msg[HX_TRUTH_CSV_MSG_MAX];
     snprintf(name, sizeof name, "%s/t.csv", dir);
     assert_int_equal(hx_truth_csv_open(&csv, name, msg, sizeof msg), 0);
-    assert_true(exists(csv.part));
-    fputs("0,0.0\n", csv.f);
+    assert_true(exists(csv.out.file));
+    fputs("0,0.0\n", csv.out.f);
     assert_int_equal(hx_truth_csv_close(&csv, true, msg, sizeof msg), 0);
-    assert_false(exists(csv.part));
-    FILE *f = fopen(name, "r");
-    assert_non_null(f);
-    char line[512];
-    assert_non_null(fgets(line, sizeof line, f));
-    assert_string_equal(line, "sync,sim_t_s,x_mm,y_mm,z_mm,alpha_deg,beta_deg,gamma_deg,"
-                              "arm1_deg,arm2_deg,arm3_deg,arm4_deg,arm5_deg,arm6_deg,"
-                              "motor1_deg,motor2_deg,motor3_deg,motor4_deg,motor5_deg,"
-                              "motor6_deg,pose_valid\n");
-    assert_non_null(fgets(line, sizeof line, f));
-    assert_string_equal(line, "0,0.0\n");
-    fclose(f);
+    assert_file_is(dir, "t.csv", CSV_HEADER "0,0.0\n");
+    assert_dir_holds(dir, "t.csv");
     assert_int_equal(remove(name), 0);
 
     /* not kept: removed, and nothing in its place */
     assert_int_equal(hx_truth_csv_open(&csv, name, msg, sizeof msg), 0);
     assert_int_equal(hx_truth_csv_close(&csv, false, msg, sizeof msg), 0);
-    assert_false(exists(csv.part));
-    assert_false(exists(name));
+    assert_dir_holds(dir, "");
     assert_int_equal(hx_truth_csv_close(&csv, true, msg, sizeof msg), 0); /* not open */
     assert_int_equal(rmdir(dir), 0);
 }
 
 /* A directory made at the final name while the run went on: the rename
- * fails, and the data stays in NAME.part, which the message names. */
-static void csv_left_as_part_when_the_rename_fails(void **state)
+ * fails, and the data stays in the temporary beside it
+ * (.t.csv.part-XXXXXX, hexa-sim --help), which the message names. */
+static void csv_left_in_its_temporary_when_the_rename_fails(void **state)
 {
     (void)state;
     char dir[] = "/tmp/hx-test-truth-csv-XXXXXX";
     assert_non_null(mkdtemp(dir));
-    char name[64], msg[HX_TRUTH_CSV_MSG_MAX] = "";
+    char name[64], msg[HX_TRUTH_CSV_MSG_MAX] = "", part[HX_HOST_OUT_PATH_MAX];
     snprintf(name, sizeof name, "%s/t.csv", dir);
     assert_int_equal(hx_truth_csv_open(&csv, name, msg, sizeof msg), 0);
-    fputs("0,0.0\n", csv.f);
+    fputs("0,0.0\n", csv.out.f);
+    snprintf(part, sizeof part, "%s", csv.out.file);
     assert_int_equal(mkdir(name, 0700), 0);
     assert_int_equal(hx_truth_csv_close(&csv, true, msg, sizeof msg), -1);
-    hx_assert_contains(msg, csv.part);
+    hx_assert_contains(msg, part);
     hx_assert_contains(msg, "left");
-    struct stat st;
-    assert_int_equal(stat(csv.part, &st), 0);
-    assert_true(st.st_size > 6);
-    assert_int_equal(remove(csv.part), 0);
+    const char *base = strrchr(part, '/') + 1;
+    assert_int_equal(strncmp(base, ".t.csv.part-", 12), 0);
+    assert_int_equal(strlen(base), 12 + 6);
+    assert_file_is(dir, base, CSV_HEADER "0,0.0\n");
+    assert_int_equal(remove(part), 0);
     assert_int_equal(rmdir(name), 0);
+    assert_int_equal(rmdir(dir), 0);
+}
+
+/* What earlier runs left (an old CSV, an older hexa-sim's t.csv.part, a
+ * temporary of a run killed by --die-after-ms) is theirs: a run that ends
+ * before it starts, and one that ends well, leave it byte for byte. */
+static void csv_leaves_what_other_runs_left(void **state)
+{
+    (void)state;
+    char dir[] = "/tmp/hx-test-truth-csv-XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char name[64], msg[HX_TRUTH_CSV_MSG_MAX];
+    snprintf(name, sizeof name, "%s/t.csv", dir);
+    put_file(dir, "t.csv", "old rows\n");
+    put_file(dir, "t.csv.part", "an earlier run's rows\n");
+    put_file(dir, ".t.csv.part-Ab12Cd", "a killed run's rows\n");
+    const char *all = ".t.csv.part-Ab12Cd t.csv t.csv.part";
+    assert_int_equal(hx_truth_csv_open(&csv, name, msg, sizeof msg), 0);
+    assert_int_equal(hx_truth_csv_close(&csv, false, msg, sizeof msg), 0);
+    assert_dir_holds(dir, all);
+    assert_file_is(dir, "t.csv", "old rows\n");
+    assert_file_is(dir, "t.csv.part", "an earlier run's rows\n");
+    assert_file_is(dir, ".t.csv.part-Ab12Cd", "a killed run's rows\n");
+    assert_int_equal(hx_truth_csv_open(&csv, name, msg, sizeof msg), 0);
+    assert_int_equal(hx_truth_csv_close(&csv, true, msg, sizeof msg), 0);
+    assert_dir_holds(dir, all);
+    assert_file_is(dir, "t.csv", CSV_HEADER);
+    assert_file_is(dir, "t.csv.part", "an earlier run's rows\n");
+    assert_file_is(dir, ".t.csv.part-Ab12Cd", "a killed run's rows\n");
+    char path[128];
+    for (const char *p = all; *p != '\0';) {
+        size_t n = strcspn(p, " ");
+        snprintf(path, sizeof path, "%s/%.*s", dir, (int)n, p);
+        assert_int_equal(remove(path), 0);
+        p += n + (p[n] == ' ');
+    }
+    assert_int_equal(rmdir(dir), 0);
+}
+
+/* A link: the file it names gets the CSV, the link stays a link. */
+static void csv_through_a_link_replaces_the_file_it_names(void **state)
+{
+    (void)state;
+    char dir[] = "/tmp/hx-test-truth-csv-XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char name[64], real[64], msg[HX_TRUTH_CSV_MSG_MAX], target[64];
+    snprintf(name, sizeof name, "%s/t.csv", dir);
+    snprintf(real, sizeof real, "%s/real.csv", dir);
+    put_file(dir, "real.csv", "old rows\n");
+    assert_int_equal(symlink("real.csv", name), 0);
+    assert_int_equal(hx_truth_csv_open(&csv, name, msg, sizeof msg), 0);
+    assert_int_equal(hx_truth_csv_close(&csv, true, msg, sizeof msg), 0);
+    struct stat st;
+    assert_int_equal(lstat(name, &st), 0);
+    assert_true(S_ISLNK(st.st_mode));
+    ssize_t n = readlink(name, target, sizeof target - 1);
+    assert_int_equal(n, 8);
+    target[n] = '\0';
+    assert_string_equal(target, "real.csv");
+    assert_file_is(dir, "real.csv", CSV_HEADER);
+    assert_dir_holds(dir, "real.csv t.csv");
+    assert_int_equal(remove(name), 0);
+    assert_int_equal(remove(real), 0);
+    assert_int_equal(rmdir(dir), 0);
+}
+
+/* Not a regular file (here a FIFO, as /dev/null is a device): written
+ * directly, never replaced by a file renamed over it. */
+static void csv_to_a_fifo_is_written_directly(void **state)
+{
+    (void)state;
+    char dir[] = "/tmp/hx-test-truth-csv-XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char name[64], msg[HX_TRUTH_CSV_MSG_MAX], buf[1024];
+    snprintf(name, sizeof name, "%s/t.fifo", dir);
+    assert_int_equal(mkfifo(name, 0600), 0);
+    /* a reader first, so that the writer's open does not wait for one */
+    int rfd = open(name, O_RDONLY | O_NONBLOCK);
+    assert_true(rfd >= 0);
+    assert_int_equal(hx_truth_csv_open(&csv, name, msg, sizeof msg), 0);
+    assert_int_equal(hx_truth_csv_close(&csv, true, msg, sizeof msg), 0);
+    ssize_t n = read(rfd, buf, sizeof buf - 1);
+    close(rfd);
+    assert_true(n >= 0);
+    buf[n] = '\0';
+    assert_string_equal(buf, CSV_HEADER);
+    struct stat st;
+    assert_int_equal(lstat(name, &st), 0);
+    assert_true(S_ISFIFO(st.st_mode));
+    assert_dir_holds(dir, "t.fifo");
+    assert_int_equal(remove(name), 0);
     assert_int_equal(rmdir(dir), 0);
 }
 
@@ -328,7 +459,10 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(foreign_objects_are_refused),
     cmocka_unit_test(a_failed_open_leaves_no_object),
     cmocka_unit_test(csv_renamed_when_whole),
-    cmocka_unit_test(csv_left_as_part_when_the_rename_fails),
+    cmocka_unit_test(csv_left_in_its_temporary_when_the_rename_fails),
+    cmocka_unit_test(csv_leaves_what_other_runs_left),
+    cmocka_unit_test(csv_through_a_link_replaces_the_file_it_names),
+    cmocka_unit_test(csv_to_a_fifo_is_written_directly),
     cmocka_unit_test(concurrent_reads_are_never_torn),
 };
 
