@@ -182,6 +182,11 @@ run -m read $NODE 0x1000 0 u32
 expect "read 0x1000 u32" 0 "$(num "$(eds 1000 DefaultValue)")"
 run read $NODE 0x1000 0 u32
 check "read 0x1000 plain shows hex" has "$OUT" "$(printf '(0x%08x)' "$(eds 1000 DefaultValue)")"
+# An answer that cannot be delivered is a failure (status 1, named).
+"$HXCO" -i "$IF" -m read $NODE 0x1000 0 u32 >/dev/full 2>"$TMP/err"; RC=$? ERR=$(<"$TMP/err")
+check "read into a full standard output: status 1 (got $RC)" [ "$RC" -eq 1 ]
+check "read into a full standard output: named ($ERR)" \
+    has "$ERR" "standard output: No space left on device"
 name=$(eds 1008 DefaultValue)
 check "0x1008 needs a segmented upload" [ ${#name} -gt 4 ]
 run -m read $NODE 0x1008 0 string

@@ -11,6 +11,7 @@
 #include "hexavis/co_sdo.h"
 #include "hexavis/drivers/can_socketcan.h"
 #include "hexavis/drivers/clock_posix.h"
+#include "hexavis/drivers/host_out.h"
 #include "hexavis/status.h"
 
 #include <errno.h>
@@ -185,6 +186,30 @@ static const char *command_help(const char *cmd)
         if (strcmp(helps[i].name, cmd) == 0)
             return helps[i].help;
     return NULL;
+}
+
+/* Print a help text.  One that did not reach its reader (a full disk) is
+ * a failed output, exit 1 as the help says. */
+static int help(const char *text)
+{
+    fputs(text, stdout);
+    int rc = hx_host_stdout_status(true);
+    if (rc != 0) {
+        msg("standard output: cannot write the help: %s", strerror(-rc));
+        return EX_FAIL;
+    }
+    return EX_OK;
+}
+
+/* A command's status once its answer has gone to standard output: an
+ * answer that did not arrive (a full disk, a closed pipe) is a failure. */
+static int delivered(int ex)
+{
+    int rc = hx_host_stdout_status(true);
+    if (rc == 0)
+        return ex;
+    msg("standard output: %s", strerror(-rc));
+    return ex == EX_OK ? EX_FAIL : ex;
 }
 
 static bool wants_help(int argc, char **argv)
@@ -893,8 +918,7 @@ int main(int argc, char **argv)
     for (; i < argc && argv[i][0] == '-'; i++) {
         const char *a = argv[i];
         if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) {
-            fputs(help_top, stdout);
-            return EX_OK;
+            return help(help_top);
         } else if (strcmp(a, "-i") == 0 || strcmp(a, "--iface") == 0) {
             if (++i == argc)
                 return usage_error(NULL, "%s needs an interface name", a);
@@ -925,24 +949,23 @@ int main(int argc, char **argv)
         const char *h = cargc > 0 ? command_help(cargv[0]) : help_top;
         if (h == NULL)
             return usage_error(NULL, "no command '%s'", cargv[0]);
-        fputs(h, stdout);
-        return EX_OK;
+        return help(h);
     }
     const char *h = command_help(cmd);
     if (h == NULL)
         return usage_error(NULL, "unknown command '%s' (nmt, read, write, scan, monitor)", cmd);
     /* A lone -h/--help is help, but "-5" is a value for write. */
-    if (wants_help(cargc, cargv)) {
-        fputs(h, stdout);
-        return EX_OK;
-    }
+    if (wants_help(cargc, cargv))
+        return help(h);
     if (strcmp(cmd, "nmt") == 0)
-        return cmd_nmt(&o, cargc, cargv);
+        return delivered(cmd_nmt(&o, cargc, cargv));
     if (strcmp(cmd, "read") == 0)
-        return cmd_read(&o, cargc, cargv);
+        return delivered(cmd_read(&o, cargc, cargv));
     if (strcmp(cmd, "write") == 0)
-        return cmd_write(&o, cargc, cargv);
+        return delivered(cmd_write(&o, cargc, cargv));
     if (strcmp(cmd, "scan") == 0)
-        return cmd_scan(&o, cargc, cargv);
+        return delivered(cmd_scan(&o, cargc, cargv));
+    /* the monitor checks its output as it goes (it must also stop on a
+     * reader that has gone away) */
     return cmd_monitor(&o, cargc, cargv);
 }
