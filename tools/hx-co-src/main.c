@@ -188,19 +188,6 @@ static const char *command_help(const char *cmd)
     return NULL;
 }
 
-/* Print a help text.  One that did not reach its reader (a full disk) is
- * a failed output, exit 1 as the help says. */
-static int help(const char *text)
-{
-    fputs(text, stdout);
-    int rc = hx_host_stdout_status(true);
-    if (rc != 0) {
-        msg("standard output: cannot write the help: %s", strerror(-rc));
-        return EX_FAIL;
-    }
-    return EX_OK;
-}
-
 /* A command's status once its answer has gone to standard output: an
  * answer that did not arrive (a full disk, a closed pipe) is a failure. */
 static int delivered(int ex)
@@ -210,6 +197,14 @@ static int delivered(int ex)
         return ex;
     msg("standard output: %s", strerror(-rc));
     return ex == EX_OK ? EX_FAIL : ex;
+}
+
+/* Print a help text: an answer like any other, exit 1 when it does not
+ * reach its reader (a full disk), as the help says. */
+static int help(const char *text)
+{
+    fputs(text, stdout);
+    return delivered(EX_OK);
 }
 
 static bool wants_help(int argc, char **argv)
