@@ -346,9 +346,22 @@ int hx_host_stdout_status(bool final)
     /* flushing again gives the reason (errno) of a write that failed earlier */
     int bad = fflush(stdout) != 0 || ferror(stdout);
     int e = errno;
+    /* A write that failed in an earlier call (a text longer than the
+     * buffer) left no errno; an empty write asks the descriptor again,
+     * which names the reason for a device such as /dev/full. */
+    if (bad && e == 0 && write(STDOUT_FILENO, "", 0) < 0)
+        e = errno;
     if (final && fclose(stdout) != 0 && !bad) {
         bad = 1;
         e = errno;
     }
     return bad ? -(e != 0 ? e : EIO) : 0;
+}
+
+int hx_host_stdout_report(const char *prog, const char *what, bool final)
+{
+    int rc = hx_host_stdout_status(final);
+    if (rc != 0)
+        fprintf(stderr, "%s: standard output: cannot write %s: %s\n", prog, what, strerror(-rc));
+    return rc;
 }

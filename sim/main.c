@@ -250,12 +250,7 @@ static int configure(hx_sim_config *c, int argc, char **argv)
         else if (o == 'h') {
             usage(stdout);
             /* a help that did not reach its reader (a full disk) is a failure */
-            int out_rc = hx_host_stdout_status(true);
-            if (out_rc != 0) {
-                fprintf(stderr, PROG ": --help: standard output: %s\n", strerror(-out_rc));
-                exit(1);
-            }
-            exit(0);
+            exit(hx_host_stdout_report(PROG, "the help", true) != 0 ? 1 : 0);
         } else if (o == '?' || o == ':')
             return bad_option(o, argv);
     }

@@ -400,18 +400,6 @@ static int out_open(hx_host_out *o, const char *dir, const char *name)
     return 0;
 }
 
-/* Whether all printed so far reached standard output (a message when not),
- * with final also closing it: asked before outputs are renamed, so that a
- * summary that cannot be delivered leaves the old files in place, and
- * after the help. */
-static int stdout_written(bool final)
-{
-    int rc = hx_host_stdout_status(final);
-    if (rc != 0)
-        fprintf(stderr, "hx-workspace: standard output: write error: %s\n", strerror(-rc));
-    return rc;
-}
-
 /* dir and every missing folder above it, as mkdir -p makes them (0777 less
  * the umask); 0, or -1 with a message naming the folder that failed. */
 static int make_dirs(const char *dir)
@@ -534,7 +522,7 @@ int main(int argc, char **argv)
         if (strcmp(argv[k], "--help") == 0 || strcmp(argv[k], "-h") == 0) {
             usage(stdout);
             /* a help that did not reach its reader (a full disk) is a failure */
-            return stdout_written(true) != 0 ? 1 : 0;
+            return hx_host_stdout_report("hx-workspace", "the help", true) != 0 ? 1 : 0;
         } else if ((strcmp(argv[k], "--out") == 0 || strcmp(argv[k], "--step") == 0 ||
                     strcmp(argv[k], "--set") == 0) && k + 1 == argc) {
             fprintf(stderr, "hx-workspace: %s needs a value (see --help)\n", argv[k]);
@@ -744,7 +732,9 @@ int main(int argc, char **argv)
             return 1;
         }
     printf("\nwrote %s/workspace_{slices,rays,traj}.dat and %s/workspace.gp\n", out, out);
-    if (stdout_written(false) != 0) {
+    /* before the renames: a summary that cannot be delivered leaves the old
+     * files in place */
+    if (hx_host_stdout_report("hx-workspace", "the summary", false) != 0) {
         hx_host_out_discard_set(of, F_COUNT);
         return 1;
     }
@@ -761,7 +751,7 @@ int main(int argc, char **argv)
     if (plotted != 0)
         return plotted < 0 ? 1 : 0;
     printf("wrote %s/workspace.png\n", out);
-    if (stdout_written(false) != 0) {
+    if (hx_host_stdout_report("hx-workspace", "the summary", false) != 0) {
         hx_host_out_discard(&png);
         return 1;
     }

@@ -504,16 +504,10 @@ int main(int argc, char **argv)
         case 'P': vconfig = optarg; break;
         case 'W': video = optarg; break;
         case 'h': {
-            /* A help that did not reach its reader (a full disk) is a
-             * failure.  All of it in one buffer: the write that fails is
-             * then the final flush, whose errno names the reason. */
-            static char help_buf[8192];
-            setvbuf(stdout, help_buf, _IOFBF, sizeof help_buf);
+            /* a help that did not reach its reader (a full disk) is a failure */
             usage(stdout);
-            int rc = hx_host_stdout_status(true);
-            if (rc != 0)
-                fprintf(stderr, "hexa-ctl: --help: standard output: %s\n", strerror(-rc));
-            return rc != 0 ? EXIT_FAULT : EXIT_DONE;
+            return hx_host_stdout_report("hexa-ctl", "the help", true) != 0 ? EXIT_FAULT
+                                                                            : EXIT_DONE;
         }
         default: usage(stderr); return EXIT_USAGE;
         }

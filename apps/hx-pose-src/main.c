@@ -84,16 +84,6 @@ static void print_set_json(const char *name, const hx_marker_set *m)
     printf("}");
 }
 
-/* 0 if everything printed so far (what: "the results", "the help") reached
- * stdout; else the message, 1. */
-static int stdout_failed(bool final, const char *what)
-{
-    int rc = hx_host_stdout_status(final);
-    if (rc != 0)
-        fprintf(stderr, "hx-pose: standard output: cannot write %s: %s\n", what, strerror(-rc));
-    return rc != 0;
-}
-
 /* The messages of the vision library and the camera driver name up to two
  * files (a stereo pair), each up to PATH_MAX long, besides their own text. */
 enum { MSG_SIZE = 2 * HX_HOST_OUT_PATH_MAX + 1024 };
@@ -134,7 +124,7 @@ int main(int argc, char **argv)
         case O_MARKERS: markers = optarg; break;
         case O_FORMAT: format = optarg; break;
         case O_CONFIG: config_path = optarg; break;
-        case 'h': usage(stdout); return stdout_failed(true, "the help");
+        case 'h': usage(stdout); return hx_host_stdout_report("hx-pose", "the help", true) != 0;
         default: usage(stderr); return 2;
         }
     }
@@ -269,14 +259,14 @@ int main(int argc, char **argv)
             print_pose_csv(&r.pose.pose);
             printf(",%.4g,%.4g,%d\n", (double)r.shape_raw.cost, (double)r.shape.cost, r.adjust_accepted);
         }
-        if (stdout_failed(false, "the results")) {
+        if (hx_host_stdout_report("hx-pose", "the results", false) != 0) {
             status = 1;
             break;
         }
     }
     hx_vision_destroy(v);
     hx_camera_close(&cam.dev);
-    if (status == 0 && stdout_failed(true, "the results"))
+    if (status == 0 && hx_host_stdout_report("hx-pose", "the results", true) != 0)
         status = 1;
     return status;
 }

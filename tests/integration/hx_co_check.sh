@@ -186,7 +186,7 @@ check "read 0x1000 plain shows hex" has "$OUT" "$(printf '(0x%08x)' "$(eds 1000 
 "$HXCO" -i "$IF" -m read $NODE 0x1000 0 u32 >/dev/full 2>"$TMP/err"; RC=$? ERR=$(<"$TMP/err")
 check "read into a full standard output: status 1 (got $RC)" [ "$RC" -eq 1 ]
 check "read into a full standard output: named ($ERR)" \
-    has "$ERR" "standard output: No space left on device"
+    has "$ERR" "hx-co: standard output: cannot write the answer: No space left on device"
 name=$(eds 1008 DefaultValue)
 check "0x1008 needs a segmented upload" [ ${#name} -gt 4 ]
 run -m read $NODE 0x1008 0 string

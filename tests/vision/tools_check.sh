@@ -10,8 +10,7 @@
 # temporary names and renames them only when complete, so that a write that
 # fails (a full disk, here a file size limit with SIGXFSZ ignored, so that
 # writes fail with EFBIG as on a full file system; or a standard output on
-# /dev/full or closed, for hx-workspace's summary and either tool's --help,
-# which then exit 1) exits non-zero with a message and leaves the old files
+# /dev/full or closed, for hx-workspace's summary, which then exits 1) exits non-zero with a message and leaves the old files
 # as they were and no temporary behind.  hx-workspace creates a missing
 # --out folder with its parents (as mkdir -p), and runs gnuplot without a
 # shell, so an --out name is never interpreted.  Last line "tools: N
@@ -24,7 +23,8 @@ ROOT=$PWD
 B=${1:-build/release}
 WS=$B/tools/hx-workspace
 . tests/support/check.sh
-need tools "$WS" "$B/tools/hx-render" "$B/tools/hx-calib" "$B/apps/hx-pose" python3 gnuplot
+need tools "$WS" "$B/tools/hx-render" "$B/tools/hx-calib" "$B/tools/hx-co" "$B/apps/hx-pose" \
+    "$B/apps/hexa-ctl" "$B/sim/hexa-sim" python3 gnuplot
 B=$(cd "$B" && pwd)
 WS=$B/tools/hx-workspace
 TMP=$(mktemp -d)
@@ -84,11 +84,20 @@ for how in full closed; do
     check "hx-workspace, standard output $how: exit 1 ($rc), the old data, script and PNG untouched: $(cat "$TMP/ws-$how.err")" \
         bash -c '[ $1 -eq 1 ] && unchanged "$2"' _ $rc "$TMP/ws-$how"
 done
-for tool in "$WS" "$B/tools/hx-render"; do
-    "$tool" --help >/dev/full 2>"$TMP/help.err"; rc=$?
-    "$tool" --help >&- 2>>"$TMP/help.err"; rc2=$?
-    check "${tool##*/} --help > /dev/full, and with standard output closed: exit 1 ($rc, $rc2), a message: $(tr '\n' ' ' <"$TMP/help.err")" \
-        test $rc -eq 1 -a $rc2 -eq 1 -a "$(wc -l <"$TMP/help.err")" -ge 2
+# Every program's --help whose text is not delivered (a full disk, a closed
+# standard output): exit 1 and one line naming the program and the reason,
+# as Python's os.strerror words it.
+no_space=$(python3 -c 'import errno, os; print(os.strerror(errno.ENOSPC))')
+bad_fd=$(python3 -c 'import errno, os; print(os.strerror(errno.EBADF))')
+for tool in apps/hexa-ctl apps/hx-pose sim/hexa-sim tools/hx-calib tools/hx-render tools/hx-workspace \
+            tools/hx-co; do
+    name=${tool##*/}
+    "$B/$tool" --help >/dev/full 2>"$TMP/help.err"; rc=$?
+    check "$name --help > /dev/full: exit 1 ($rc), one line naming the reason: $(cat "$TMP/help.err")" \
+        test $rc -eq 1 -a "$(cat "$TMP/help.err")" = "$name: standard output: cannot write the help: $no_space"
+    "$B/$tool" --help >&- 2>"$TMP/help.err"; rc=$?
+    check "$name --help, standard output closed: exit 1 ($rc), one line naming the reason: $(cat "$TMP/help.err")" \
+        test $rc -eq 1 -a "$(cat "$TMP/help.err")" = "$name: standard output: cannot write the help: $bad_fd"
 done
 
 # --set: the key at fault named, and exit 2 for a key or value it does not

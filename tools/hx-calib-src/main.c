@@ -327,17 +327,6 @@ static int pairs_from_list(const char *path, pair_list *p)
     return rc;
 }
 
-/* 0 if everything printed reached stdout; else the message, 1.  Before any
- * output file is written, so that a failed run leaves none behind. */
-static int stdout_failed(const char *what)
-{
-    int rc = hx_host_stdout_status(false);
-    if (rc != 0)
-        fprintf(stderr, "hx-calib: %s: standard output: cannot write the results: %s\n", what,
-                strerror(-rc));
-    return rc != 0;
-}
-
 static void print_mat(const char *name, const double *a, int rows, int cols)
 {
     for (int r = 0; r < rows; r++) {
@@ -497,7 +486,8 @@ static int cmd_stereo(int argc, char **argv)
         print_mat("T", calib.T, 1, 3);
         print_rig(&calib);
     }
-    if (stdout_failed("stereo"))
+    /* before the file is written, so that a failed run leaves none behind */
+    if (hx_host_stdout_report("hx-calib stereo", "the results", false) != 0)
         return 1;
     rc = hx_vision_calib_save(out, &calib, err, sizeof err);
     if (rc != HX_OK) {
@@ -505,7 +495,7 @@ static int cmd_stereo(int argc, char **argv)
         return 1;
     }
     printf("wrote %s\n", out);
-    return stdout_failed("stereo");
+    return hx_host_stdout_report("hx-calib stereo", "the results", false) != 0;
 }
 
 /* "%.4f px" of v into buf, or "unknown" for a NaN. */
@@ -543,7 +533,7 @@ static int cmd_show(int argc, char **argv)
     printf("RMS %s, epipolar %s\n", px_or_unknown(c.rms_px, rms),
            px_or_unknown(c.epipolar_px, epi));
     print_rig(&c);
-    return stdout_failed("show");
+    return hx_host_stdout_report("hx-calib show", "the results", false) != 0;
 }
 
 /* Coordinates the float fit can square and sum without overflow, mm. */
@@ -739,7 +729,7 @@ static int cmd_robot(int argc, char **argv)
         printf("zyx_deg (alpha beta gamma): %.4f %.4f %.4f\n", (double)a * RAD_TO_DEG,
                (double)b * RAD_TO_DEG, (double)g * RAD_TO_DEG);
         printf("rms_mm: %.4f\nmax_residual_mm: %.4f\n", (double)rms, maxr);
-        if (stdout_failed("robot"))
+        if (hx_host_stdout_report("hx-calib robot", "the results", false) != 0)
             rc = 1;
         else if (out != NULL) {
             if (write_robot_yaml(out, &T, rms, n) != 0)
@@ -750,7 +740,7 @@ static int cmd_robot(int argc, char **argv)
     }
     free(rob);
     free(cam);
-    if (rc == 0 && stdout_failed("robot"))
+    if (rc == 0 && hx_host_stdout_report("hx-calib robot", "the results", false) != 0)
         rc = 1;
     return rc;
 }
@@ -760,7 +750,7 @@ int main(int argc, char **argv)
     for (int i = 1; i < argc; i++)
         if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
             usage(stdout);
-            return stdout_failed(argv[i]);
+            return hx_host_stdout_report("hx-calib", "the help", false) != 0;
         }
     if (argc < 2) {
         usage(stderr);

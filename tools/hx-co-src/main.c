@@ -190,12 +190,10 @@ static const char *command_help(const char *cmd)
 
 /* A command's status once its answer has gone to standard output: an
  * answer that did not arrive (a full disk, a closed pipe) is a failure. */
-static int delivered(int ex)
+static int delivered(int ex, const char *what)
 {
-    int rc = hx_host_stdout_status(true);
-    if (rc == 0)
+    if (hx_host_stdout_report(prog, what, true) == 0)
         return ex;
-    msg("standard output: %s", strerror(-rc));
     return ex == EX_OK ? EX_FAIL : ex;
 }
 
@@ -204,7 +202,7 @@ static int delivered(int ex)
 static int help(const char *text)
 {
     fputs(text, stdout);
-    return delivered(EX_OK);
+    return delivered(EX_OK, "the help");
 }
 
 static bool wants_help(int argc, char **argv)
@@ -888,7 +886,7 @@ static int cmd_monitor(const opts *o, int argc, char **argv)
     }
     if (out_errno != 0) {
         if (say)
-            msg("standard output: %s", strerror(out_errno));
+            msg("standard output: cannot write the frames: %s", strerror(out_errno));
         return EX_FAIL;
     }
     if (say && out_dropped)
@@ -953,13 +951,13 @@ int main(int argc, char **argv)
     if (wants_help(cargc, cargv))
         return help(h);
     if (strcmp(cmd, "nmt") == 0)
-        return delivered(cmd_nmt(&o, cargc, cargv));
+        return delivered(cmd_nmt(&o, cargc, cargv), "the answer");
     if (strcmp(cmd, "read") == 0)
-        return delivered(cmd_read(&o, cargc, cargv));
+        return delivered(cmd_read(&o, cargc, cargv), "the answer");
     if (strcmp(cmd, "write") == 0)
-        return delivered(cmd_write(&o, cargc, cargv));
+        return delivered(cmd_write(&o, cargc, cargv), "the answer");
     if (strcmp(cmd, "scan") == 0)
-        return delivered(cmd_scan(&o, cargc, cargv));
+        return delivered(cmd_scan(&o, cargc, cargv), "the answer");
     /* the monitor checks its output as it goes (it must also stop on a
      * reader that has gone away) */
     return cmd_monitor(&o, cargc, cargv);

@@ -310,13 +310,7 @@ int main(int argc, char **argv)
         if (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0) {
             usage(stdout);
             /* a help that did not reach its reader (a full disk) is a failure */
-            int out_rc = hx_host_stdout_status(true);
-            if (out_rc != 0) {
-                fprintf(stderr, "hx-render: --help: standard output: write error: %s\n",
-                        strerror(-out_rc));
-                return 1;
-            }
-            return 0;
+            return hx_host_stdout_report("hx-render", "the help", true) != 0 ? 1 : 0;
         } else if (strcmp(a, "--from-sim") == 0) {
             from_sim = 1;
         } else if (strncmp(a, "--from-sim=", 11) == 0) {

@@ -185,9 +185,21 @@ int hx_host_out_probe(const char *name, char *msg, size_t msg_size);
  *        is flushed, and with final also closed, so that a failure that
  *        shows only then (a full disk, /dev/full) is seen.
  * @retval 0   everything written
- * @retval <0  the negative errno of the failure (-EIO when stdio gave none)
+ * @retval <0  the negative errno of the failure: stdio's, else that of an
+ *             empty write to the descriptor, else -EIO
  */
 int hx_host_stdout_status(bool final);
+
+/**
+ * @brief hx_host_stdout_status(), telling a failure on standard error as
+ *        "PROG: standard output: cannot write WHAT: REASON".
+ * @param prog  the program's name (with its command, if it has commands)
+ * @param what  what was written ("the help", "the results")
+ * @param final as hx_host_stdout_status()
+ * @retval 0   everything written
+ * @retval <0  as hx_host_stdout_status(), the message written
+ */
+int hx_host_stdout_report(const char *prog, const char *what, bool final);
 
 #ifdef __cplusplus
 }
