@@ -6,3 +6,4 @@ DRV_SRCS += drivers/can_socketcan.c
 DRV_SRCS += drivers/clock_posix.c
 DRV_SRCS += drivers/host_file.c
 DRV_SRCS += drivers/host_out.c
+DRV_SRCS += drivers/host_args.c

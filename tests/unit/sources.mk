@@ -68,3 +68,5 @@ UNIT_TESTS += vision_video
 UNIT_TESTS += host_out
 # Reading whole files on the host (drivers/host_file.c).
 UNIT_TESTS += host_file
+# Numbers on the host programs' command lines and in their CSV files (drivers/host_args.c).
+UNIT_TESTS += host_args

@@ -137,6 +137,20 @@ check "robot: a 1102-character line named with its number (exit $rc): $err" \
 err=$("$CAL" robot --pairs "$TMP/badfirst.csv" 2>&1 >/dev/null); rc=$?
 check "robot: a bad first data line is an error, not a header (exit $rc): $err" \
     test $rc -eq 1 -a -n "$(grep "badfirst.csv:1: expected" <<<"$err")"
+# Numbers are plain decimals, as on the command line: hex, inf, nan and a
+# leading + are refused with the line named (strtod alone takes them all:
+# "0x64" would be 100 mm); blanks, trailing commas and CRLF endings are not
+# errors and give the same fit.
+for tok in 0x64 0X64 inf nan +100 1e 1.2.3 "" "1 0"; do
+    { head -n 1 "$TMP/pts.csv"; echo "$tok,200,300,0,0,0"; tail -n +3 "$TMP/pts.csv"; } >"$TMP/tok.csv"
+    err=$("$CAL" robot --pairs "$TMP/tok.csv" 2>&1 >/dev/null); rc=$?
+    check "robot: rx '$tok' refused, line 2 named (exit $rc): $err" \
+        test $rc -eq 1 -a "$err" = "hx-calib: $TMP/tok.csv:2: expected rx,ry,rz,cx,cy,cz (6 numbers, mm)"
+done
+sed -e 's/,/ , /g' -e 's/$/,,\r/' "$TMP/pts.csv" >"$TMP/spaced.csv"
+out2=$("$CAL" robot --pairs "$TMP/spaced.csv" 2>&1); rc=$?
+check "robot: blanks, trailing commas and CRLF: the same fit (exit $rc)" \
+    test $rc -eq 0 -a "$(grep -E '^(t_mm|zyx_deg|rms_mm)' <<<"$out2")" = "$(grep -E '^(t_mm|zyx_deg|rms_mm)' <<<"$out")"
 # a value the float fit cannot take (1e99 mm): refused with its line and column
 { head -n 5 "$TMP/pts.csv"; echo "1e99,215,310,15,5,10"; } >"$TMP/big.csv"
 err=$("$CAL" robot --pairs "$TMP/big.csv" 2>&1 >/dev/null); rc=$?

@@ -6,7 +6,7 @@
 # the option, before it writes anything: an empty file or folder name, a
 # --set key or value hx-workspace does not take, two hx-render outputs that
 # name one file (by the same name, through a link, "..", or the --out
-# folder), a whole number not in decimal.  Each writes its outputs under
+# folder), a number not in plain decimal.  Each writes its outputs under
 # temporary names and renames them only when complete, so that a write that
 # fails (a full disk, here a file size limit with SIGXFSZ ignored, so that
 # writes fail with EFBIG as on a full file system; or a standard output on
@@ -192,8 +192,18 @@ for spec in "010|10" "09|9"; do
     check "hx-render --frame $val: exit 0 ($rc), frame $want in truth.json ($frame): $(cat "$TMP/rn.err")" \
         test $rc -eq 0 -a "$frame" = "$want"
 done
+# Other numbers are plain decimals (hex, inf, nan, signs and blanks refused);
+# a pose in them reaches truth.json as given.
+mkdir -p "$TMP/rp"
+"$REN" --supersample 1 --pose 5,-3.5,210,1e0,.0,-2 --out "$TMP/rp" 2>"$TMP/rp.err"; rc=$?
+pose=$(python3 -c 'import json, sys; p = json.load(open(sys.argv[1]))["pose"]
+print(*(p[k] for k in ("x_mm", "y_mm", "z_mm", "alpha_deg", "beta_deg", "gamma_deg")))' "$TMP/rp/truth.json" 2>/dev/null)
+check "hx-render --pose 5,-3.5,210,1e0,.0,-2: exit 0 ($rc), that pose in truth.json ($pose): $(cat "$TMP/rp.err")" \
+    test $rc -eq 0 -a "$pose" = "5.0 -3.5 210.0 1.0 0.0 -2.0"
 for spec in "--seed|0x10" "--frame|0x10" "--calib-seed|0x10" "--seed|+7" "--seed|-1" "--seed| 7" "--seed|" \
-            "--seed|18446744073709551616"; do
+            "--seed|18446744073709551616" "--pose|0x10,0,220,0,0,0" "--pose|0,0,220,0,0,inf" \
+            "--pose|0,0,220,0,0, 5" "--pose|0,0,220,0,0,5," "--pose|0,0,220,0,0" "--noise|0x1" \
+            "--marker-mm|+8" "--calib-error|0,0,0,nan" "--tag-mm|1e999"; do
     IFS='|' read -r opt val <<<"$spec"
     rm -rf "$TMP/rn-bad" && mkdir "$TMP/rn-bad"
     err=$("$REN" --supersample 1 "$opt" "$val" --out "$TMP/rn-bad" 2>&1 >/dev/null); rc=$?

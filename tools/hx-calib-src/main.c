@@ -5,6 +5,7 @@
  */
 #include "calib.h"
 
+#include "hexavis/drivers/host_args.h"
 #include "hexavis/drivers/host_out.h"
 #include "hexavis/linalg.h"
 #include "hexavis/pose.h"
@@ -71,8 +72,9 @@ static void usage(FILE *f)
         "\n"
         "robot: the camera->robot transform, p_robot = R p_cam + t, by a rigid fit.\n"
         "  --pairs FILE     CSV, one point per line: rx,ry,rz,cx,cy,cz in mm (robot\n"
-        "                   frame, then camera frame), each within +-1e6 mm, lines of\n"
-        "                   at most 1022 characters; # comments\n"
+        "                   frame, then camera frame), decimal numbers (no 0x, inf,\n"
+        "                   nan or +) within +-1e6 mm, lines of at most 1022\n"
+        "                   characters; # comments\n"
         "                   are allowed, and a header as the first line if it does not\n"
         "                   start with a number (a line that does and is not six\n"
         "                   numbers is an error, named with its line); at least 3\n"
@@ -85,40 +87,6 @@ static void usage(FILE *f)
         "result that cannot be written to standard output is one), 2 on a\n"
         "command-line error.\n",
         f);
-}
-
-/* Whether s is a plain decimal number: digits with an optional leading
- * '-', '.' and exponent.  strtod alone also takes leading blanks, '+', hex
- * ("0x10" is 16), inf and nan. */
-static int plain_decimal(const char *s)
-{
-    const char *p = s + (*s == '-');
-    size_t digits = strspn(p, "0123456789");
-    p += digits;
-    if (*p == '.') {
-        const size_t frac = strspn(p + 1, "0123456789");
-        digits += frac;
-        p += 1 + frac;
-    }
-    if (digits == 0)
-        return 0;
-    if (*p == 'e' || *p == 'E') {
-        p += 1 + (p[1] == '+' || p[1] == '-');
-        const size_t exp = strspn(p, "0123456789");
-        if (exp == 0)
-            return 0;
-        p += exp;
-    }
-    return *p == '\0';
-}
-
-/* The plain decimal number s (plain_decimal) into *v: 0, or -1. */
-static int parse_number(const char *s, double *v)
-{
-    if (!plain_decimal(s))
-        return -1;
-    *v = strtod(s, NULL);
-    return 0;
 }
 
 /* --board CxR, each a count of plain digits ("+9", " 9", "9 " are not):
@@ -379,7 +347,7 @@ static int cmd_stereo(int argc, char **argv)
             cfg.board_rows = r;
             have_board = 1;
         } else if (strcmp(a, "--square-mm") == 0) {
-            if (parse_number(v, &cfg.square_mm) != 0 ||
+            if (hx_host_parse_decimal(v, strlen(v), &cfg.square_mm) != 0 ||
                 !(cfg.square_mm >= HX_VISION_SQUARE_MM_MIN &&
                   cfg.square_mm <= HX_VISION_SQUARE_MM_MAX)) {
                 fprintf(stderr, "hx-calib: --square-mm '%s': expected a decimal number of mm "
@@ -391,13 +359,13 @@ static int cmd_stereo(int argc, char **argv)
         } else if (strcmp(a, "--max-rms-px") == 0 || strcmp(a, "--max-epipolar-px") == 0) {
             double *bound =
                 strcmp(a, "--max-rms-px") == 0 ? &cfg.max_rms_px : &cfg.max_epipolar_px;
-            if (parse_number(v, bound) != 0 || !(*bound > 0.0) || !isfinite(*bound)) {
+            if (hx_host_parse_decimal(v, strlen(v), bound) != 0 || !(*bound > 0.0)) {
                 fprintf(stderr, "hx-calib: %s '%s': expected a positive decimal number of px\n",
                         a, v);
                 return 2;
             }
         } else if (strcmp(a, "--alpha") == 0) {
-            if (parse_number(v, &cfg.alpha) != 0 ||
+            if (hx_host_parse_decimal(v, strlen(v), &cfg.alpha) != 0 ||
                 !(cfg.alpha == -1.0 || (cfg.alpha >= 0.0 && cfg.alpha <= 1.0))) {
                 fprintf(stderr, "hx-calib: --alpha '%s': expected -1 or a number in [0, 1]\n",
                         v);
@@ -539,33 +507,38 @@ static int cmd_show(int argc, char **argv)
 /* Coordinates the float fit can square and sum without overflow, mm. */
 #define ROBOT_MAX_MM 1e6
 
-/* One CSV line: 6 numbers separated by commas (and blanks).  0; -1 not six
- * numbers; -2 a number out of +-ROBOT_MAX_MM (or not finite), *bad its
- * column (0-based). */
-static int parse_csv6(char *line, double v[6], int *bad)
+/* One CSV line: 6 plain decimal numbers (hx_host_parse_decimal) separated
+ * by commas and blanks; trailing commas (a spreadsheet's empty columns) and
+ * the end of line are ignored.  0; -1 not six such numbers; -2 a number
+ * out of +-ROBOT_MAX_MM, *bad its column (0-based). */
+static int parse_csv6(const char *line, double v[6], int *bad)
 {
-    char *p = line;
+    const char *last = line + strlen(line);
+    while (last > line && strchr(" \t\r\n,", last[-1]) != NULL)
+        last--;
+    const char *p = line;
     for (int i = 0; i < 6; i++) {
-        char *end = NULL;
-        v[i] = strtod(p, &end);
-        if (end == p)
+        while (p < last && (*p == ' ' || *p == '\t'))
+            p++;
+        const char *sep = memchr(p, ',', (size_t)(last - p));
+        if ((sep != NULL) != (i < 5))
             return -1;
+        const char *end = sep != NULL ? sep : last;
+        while (end > p && (end[-1] == ' ' || end[-1] == '\t'))
+            end--;
+        const int rc = hx_host_parse_decimal(p, (size_t)(end - p), &v[i]);
+        if (rc == -EINVAL)
+            return -1;
+        if (rc == -ERANGE)
+            v[i] = *p == '-' ? -HUGE_VAL : HUGE_VAL;
         if (!(fabs(v[i]) <= ROBOT_MAX_MM)) {
             *bad = i;
             return -2;
         }
-        p = end;
-        while (*p == ' ' || *p == '\t')
-            p++;
-        if (i < 5) {
-            if (*p != ',')
-                return -1;
-            p++;
-        }
+        if (sep != NULL)
+            p = sep + 1;
     }
-    while (*p == ' ' || *p == '\t' || *p == '\r' || *p == '\n' || *p == ',')
-        p++;
-    return *p == '\0' ? 0 : -1;
+    return 0;
 }
 
 /* Whether a line starts with a number (after blanks): only a first line

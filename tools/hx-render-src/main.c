@@ -12,6 +12,7 @@
 #include "render.h"
 #include "truth.h"
 
+#include "hexavis/drivers/host_args.h"
 #include "hexavis/drivers/host_file.h"
 #include "hexavis/drivers/host_out.h"
 #include "hexavis/status.h"
@@ -59,6 +60,8 @@ static void usage(FILE *f)
           "                       rotation mrad (default 0.5,3,2,1)\n"
           "  --calib-seed S       seed of the calibration error (default 7)\n"
           "  --help               this text\n"
+          "Numbers are plain decimals (no 0x, inf, nan, + or blanks), lists\n"
+          "comma-separated.\n"
           "\n"
           "Outputs are all or nothing: each file is written under a temporary name\n"
           "beside its final one and checked, and only when every one is complete are\n"
@@ -74,22 +77,17 @@ static void usage(FILE *f)
           f);
 }
 
+/* n plain decimal numbers (hx_host_parse_decimal) separated by commas:
+ * 0, or -1. */
 static int parse_list(const char *s, double *v, int n)
 {
-    char *end;
     for (int i = 0; i < n; i++) {
-        errno = 0;
-        v[i] = strtod(s, &end);
-        if (end == s || errno != 0 || !isfinite(v[i]))
+        const size_t len = strcspn(s, ",");
+        if ((s[len] == ',') != (i < n - 1) || hx_host_parse_decimal(s, len, &v[i]) != 0)
             return -1;
-        s = end;
-        if (i < n - 1) {
-            if (*s != ',')
-                return -1;
-            s++;
-        }
+        s += len + 1;
     }
-    return *s == '\0' ? 0 : -1;
+    return 0;
 }
 
 /* Decimal digits only: a frame or seed copied from a log with a leading
