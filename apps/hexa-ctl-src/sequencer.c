@@ -71,7 +71,14 @@ static int helix_samples(const hx_traj_config *t)
     return path_mm > 1.0 ? (int)ceil(path_mm) : 1;
 }
 
-/* Every pose the sequencer will aim at (k = 0, 1, ... until HX_EINVAL). */
+/*
+ * Every pose the sequencer will aim at (k = 0, 1, ... until HX_EINVAL).
+ * The moves between them are not sampled: each starts at home or runs
+ * along the vertical through it (the sweep), and the workspace is
+ * star-shaped about home (test_kinematics moves_from_home_stay_reachable),
+ * though not convex.  A run that starts elsewhere (the plate where the
+ * drives were enabled) meets an unreachable reference as a fault.
+ */
 static int targets(const ctl_config *cfg, const hx_traj_config *traj, int k, hx_pose *out)
 {
     switch (cfg->mode) {

@@ -1071,6 +1071,54 @@ static void paper_trajectories_have_margin(void **state)
     }
 }
 
+/* Whether the straight move a -> b (hx_traj_p2p()'s path) stays
+ * reachable, looked at every 1/steps of the way. */
+static bool move_reachable(const hx_kin_geometry *g, const hx_pose *a, const hx_pose *b,
+                           int steps)
+{
+    for (int j = 1; j < steps; j++) {
+        hx_pose p;
+        float th[NA];
+        assert_int_equal(hx_traj_p2p(a, b, 1.0f, (float)j / (float)steps, &p), HX_OK);
+        if (hx_kin_inverse(g, &p, th, NULL) != HX_OK)
+            return false;
+    }
+    return true;
+}
+
+/*
+ * hexa-ctl checks every pose its trajectory aims at before it touches the
+ * bus, not the moves between them: those start at home or run along the
+ * vertical through it (the sweep), so the check relies on the workspace
+ * being star-shaped about home.  It is not convex: the level pair below
+ * (the workspace narrows to 32 mm at z 170) leaves it about a quarter of
+ * the way, which shows that the sampling sees a move that leaves.
+ */
+static void moves_from_home_stay_reachable(void **state)
+{
+    (void)state;
+    hx_kin_geometry g = hx_kin_default_geometry();
+    float th[NA];
+    const hx_pose a = mkpose(-122.8, -38.4, 176.1, 0.0, 0.0, 0.0);
+    const hx_pose b = mkpose(54.6, -84.3, 173.9, 0.0, 0.0, 0.0);
+    assert_int_equal(hx_kin_inverse(&g, &a, th, NULL), HX_OK);
+    assert_int_equal(hx_kin_inverse(&g, &b, th, NULL), HX_OK);
+    assert_false(move_reachable(&g, &a, &b, 200));
+
+    hx_prng rng;
+    hx_prng_seed(&rng, 23);
+    int reached = 0;
+    for (int tries = 0; reached < 2000; tries++) {
+        assert_true(tries < 100000);
+        /* half of them level, the rest tilted and turned up to 40 deg */
+        hx_pose t = random_pose(&rng, &g, 150.0, 150.0, (tries & 1) * 40.0 * DEG);
+        if (hx_kin_inverse(&g, &t, th, NULL) != HX_OK)
+            continue;
+        reached++;
+        assert_true(move_reachable(&g, &g.home, &t, 200));
+    }
+}
+
 /* The names config files use, with degrees converted at this edge. */
 static void geometry_set_by_name(void **state)
 {
@@ -1108,6 +1156,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(inverse_jacobian_in_one_pass),
     cmocka_unit_test(torques_by_virtual_work),
     cmocka_unit_test(paper_trajectories_have_margin),
+    cmocka_unit_test(moves_from_home_stay_reachable),
 };
 
 HX_TEST_MAIN("kinematics", tests)
