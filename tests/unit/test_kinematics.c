@@ -550,13 +550,15 @@ static void conditioning_falls_at_parallel_singularity(void **state)
     assert_int_equal(hx_kin_inverse(&g, &p, th, &d), HX_OK);
     assert_true(d.inv_cond < 1e-3f);
     assert_true(d.min_transmission > 0.5f);
+    /* the pose is the singular one to float precision (the bisection's
+     * last step): the rod line matrix is singular to float, so J does not
+     * exist there, while J⁻¹ does */
     float ji[NA][NA], j[NA][NA], ic;
-    int rc = hx_kin_jacobian(&g, &p, ji, j);
-    assert_true(rc == HX_EDEGENERATE || rc == HX_OK);
+    assert_int_equal(hx_kin_jacobian(&g, &p, ji, j), HX_EDEGENERATE);
+    assert_int_equal(hx_kin_jacobian(&g, &p, ji, NULL), HX_OK);
     assert_int_equal(hx_kin_inverse_jacobian(&g, &p, th, &ic, NULL, NULL), HX_OK);
     assert_true(ic < 1e-3f);
-    rc = hx_kin_inverse_jacobian(&g, &p, th, &ic, NULL, j);
-    assert_true(rc == HX_EDEGENERATE || rc == HX_OK);
+    assert_int_equal(hx_kin_inverse_jacobian(&g, &p, th, &ic, NULL, j), HX_EDEGENERATE);
     p.alpha_rad = (float)(0.5 * (lo + hi) - 20.0 * DEG);
     assert_int_equal(hx_kin_inverse(&g, &p, th, &d), HX_OK);
     assert_true(d.inv_cond > 0.03f);

@@ -398,20 +398,32 @@ static void csv_to_a_fifo_is_written_directly(void **state)
     assert_int_equal(rmdir(dir), 0);
 }
 
+/* The writer publishes at least THREAD_SAMPLES samples, and goes on
+ * (up to 100 times as many) until the reader has read MIN_CONCURRENT_READS
+ * of them while it was writing: without overlap, no read could be torn and
+ * the test would show nothing. */
 #define THREAD_SAMPLES 200000u
+#define MIN_CONCURRENT_READS 1000ul
 
 typedef struct writer_arg {
     hx_truth_writer *w;
-    volatile int done;
+    unsigned long reads; /* the reader's count so far (atomic) */
+    uint32_t last_step;  /* the last sample published, once done */
+    int done;            /* atomic */
 } writer_arg;
 
 static void *writer_thread(void *p)
 {
     writer_arg *a = p;
-    for (uint32_t k = 1; k <= THREAD_SAMPLES; k++) {
+    uint32_t k = 0;
+    do {
+        k++;
         hx_truth_sample s = sample_k(k);
         hx_truth_publish(a->w, &s);
-    }
+    } while (k < THREAD_SAMPLES ||
+             (__atomic_load_n(&a->reads, __ATOMIC_ACQUIRE) < MIN_CONCURRENT_READS &&
+              k < 100 * THREAD_SAMPLES)); /* a reader that never gets through fails, not hangs */
+    a->last_step = k;
     __atomic_store_n(&a->done, 1, __ATOMIC_RELEASE);
     return NULL;
 }
@@ -425,7 +437,7 @@ static void concurrent_reads_are_never_torn(void **state)
     hx_truth_reader r;
     assert_int_equal(hx_truth_writer_open(&w, name), 0);
     assert_int_equal(hx_truth_reader_open(&r, name), 0);
-    writer_arg a = {&w, 0};
+    writer_arg a = {&w, 0, 0, 0};
     pthread_t t;
     assert_int_equal(pthread_create(&t, NULL, writer_thread, &a), 0);
     unsigned long reads = 0, torn = 0, backwards = 0;
@@ -437,6 +449,7 @@ static void concurrent_reads_are_never_torn(void **state)
             continue;
         assert_int_equal(rc, 0);
         reads++;
+        __atomic_store_n(&a.reads, reads, __ATOMIC_RELEASE);
         torn += !consistent(&got);
         backwards += got.step < last;
         last = got.step;
@@ -444,9 +457,10 @@ static void concurrent_reads_are_never_torn(void **state)
     pthread_join(t, NULL);
     hx_truth_sample got;
     assert_int_equal(hx_truth_read(&r, &got), 0);
-    assert_true(got.step == THREAD_SAMPLES);
+    assert_true(got.step == a.last_step);
     assert_true(consistent(&got));
-    print_message("%lu concurrent reads\n", reads);
+    print_message("%lu concurrent reads of %u samples\n", reads, (unsigned)a.last_step);
+    assert_true(reads >= MIN_CONCURRENT_READS);
     assert_int_equal(torn, 0);
     assert_int_equal(backwards, 0);
     hx_truth_reader_close(&r);

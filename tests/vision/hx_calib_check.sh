@@ -93,7 +93,8 @@ check "missing key: file and key named" test $rc -eq 1 -a -n "$(grep "noP2.yaml:
 cp "$TMP/glob.yaml" "$TMP/keep.yaml"
 err=$("$CAL" --board 9x6 --squares --list "$TMP/list-missing.txt" --out "$TMP/keep.yaml" 2>&1); rc=$?
 check "failed run leaves the old output untouched" cmp -s "$TMP/glob.yaml" "$TMP/keep.yaml"
-check "no temporary files left" test -z "$(ls "$TMP" | grep tmp-)"
+check "no temporary files left: $(ls -A "$TMP" | grep -E '^\..*\.part-' | tr '\n' ' ')" \
+    test -z "$(ls -A "$TMP" | grep -E '^\..*\.part-')"
 
 # A line longer than the reader takes is named with its number, not read
 # as two lines: here a comment whose tail would be 'LEFT' alone.
@@ -305,6 +306,7 @@ done
 # --help that cannot be written is an error too.
 err=$("$CAL" --help 2>&1 >/dev/full); rc=$?
 check "--help > /dev/full: exit 1, says so (exit $rc): $err" test $rc -eq 1 -a -n "$(grep "standard output" <<<"$err")"
-check "no temporary files left" test -z "$(ls -A "$TMP" | grep tmp-)"
+check "no temporary files left: $(ls -A "$TMP" | grep -E '^\..*\.part-' | tr '\n' ' ')" \
+    test -z "$(ls -A "$TMP" | grep -E '^\..*\.part-')"
 
 summary hx-calib
