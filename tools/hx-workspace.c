@@ -374,7 +374,7 @@ static void usage(FILE *f)
             (double)t.helix_height_mm, (double)t.helix_turns);
     for (int i = 0; i < N_SET_KEYS; i++)
         fprintf(f, "                 %-22s %s\n", set_keys[i].key, set_keys[i].takes);
-    fputs("  --help         this text\n"
+    fputs("  -h, --help     this text\n"
           "\n"
           "gnuplot is run directly (no shell) in DIR; when it is not installed there is\n"
           "no PNG and the exit status is still 0.  Exit status: 0 done, 1 an error (a\n"

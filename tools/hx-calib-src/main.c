@@ -30,6 +30,7 @@ static void usage(FILE *f)
         "                [--max-epipolar-px E] [--quiet]\n"
         "       hx-calib robot --pairs points.csv [--out robot.yaml]\n"
         "       hx-calib show calib.yaml\n"
+        "       hx-calib -h | --help\n"
         "\n"
         "stereo: calibrate the camera pair from checkerboard image pairs.\n"
         "  --board CxR      inner corners per row x per column (OpenCV's sample: 9x6)\n"

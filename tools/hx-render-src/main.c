@@ -59,7 +59,7 @@ static void usage(FILE *f)
           "  --calib-error B,F,C,R  baseline mm, focal px, principal point px,\n"
           "                       rotation mrad (default 0.5,3,2,1)\n"
           "  --calib-seed S       seed of the calibration error (default 7)\n"
-          "  --help               this text\n"
+          "  -h, --help           this text\n"
           "Numbers are plain decimals (no 0x, inf, nan, + or blanks), lists\n"
           "comma-separated.\n"
           "\n"
