@@ -67,6 +67,61 @@ static int absolute(const char *name, char *out, size_t out_size, char *msg, siz
     return 0;
 }
 
+/* Whether dir, as realpath() gives it, is a process's table of open
+ * descriptors: /proc/PID/fd or /proc/PID/task/TID/fd (what /proc/self/fd
+ * and /dev/fd lead to). */
+static bool is_descriptor_table(const char *dir)
+{
+    const char *p = dir;
+    if (strncmp(p, "/proc/", 6) != 0 || strspn(p + 6, "0123456789") == 0)
+        return false;
+    p += 6 + strspn(p + 6, "0123456789");
+    if (strncmp(p, "/task/", 6) == 0) {
+        if (strspn(p + 6, "0123456789") == 0)
+            return false;
+        p += 6 + strspn(p + 6, "0123456789");
+    }
+    return strcmp(p, "/fd") == 0;
+}
+
+/*
+ * Whether name, or a link on the way from it, is an entry of a descriptor
+ * table (/dev/stdout, /dev/fd/N, /proc/self/fd/N).  What the descriptor
+ * has open, a pipe or a file the shell appends to, is written through it:
+ * the link to a pipe cannot be followed by name, and a file reached so
+ * must not be replaced by another under its name.
+ */
+static bool names_a_descriptor(const char *name)
+{
+    char cur[HX_HOST_OUT_PATH_MAX], dir[HX_HOST_OUT_PATH_MAX], target[HX_HOST_OUT_PATH_MAX];
+    if (strlen(name) >= sizeof cur)
+        return false;
+    memcpy(cur, name, strlen(name) + 1);
+    for (int hop = 0; hop < 40; hop++) { /* the kernel's own limit on links in a row */
+        const char *slash = strrchr(cur, '/');
+        size_t n = slash == NULL ? 0 : slash == cur ? 1 : (size_t)(slash - cur);
+        memcpy(dir, slash == NULL ? "." : cur, slash == NULL ? 1 : n);
+        dir[slash == NULL ? 1 : n] = '\0';
+        char *rdir = realpath(dir, NULL);
+        bool table = rdir != NULL && is_descriptor_table(rdir);
+        free(rdir);
+        struct stat st;
+        if (table)
+            return true;
+        if (lstat(cur, &st) != 0 || !S_ISLNK(st.st_mode))
+            return false;
+        ssize_t len = readlink(cur, target, sizeof target);
+        if (len <= 0 || (size_t)len >= sizeof target)
+            return false;
+        target[len] = '\0';
+        int w = target[0] == '/' ? snprintf(cur, sizeof cur, "%s", target)
+                                 : snprintf(cur, sizeof cur, "%s/%s", dir, target);
+        if (w < 0 || (size_t)w >= sizeof cur)
+            return false;
+    }
+    return false;
+}
+
 int hx_host_out_resolve(const char *name, char *path, size_t path_size, bool *direct, char *msg,
                         size_t msg_size)
 {
@@ -74,6 +129,20 @@ int hx_host_out_resolve(const char *name, char *path, size_t path_size, bool *di
     *direct = false;
     if (name[0] == '\0')
         return fail(-EINVAL, msg, msg_size, "'': an empty file name");
+    if (names_a_descriptor(name)) {
+        if (stat(name, &st) != 0) {
+            int e = errno; /* ENOENT: a descriptor not open */
+            return fail(-e, msg, msg_size, "%s: %s", name, strerror(e));
+        }
+        if (S_ISDIR(st.st_mode))
+            return fail(-EISDIR, msg, msg_size, "%s: is a directory", name);
+        if (access(name, W_OK) != 0) {
+            int e = errno;
+            return fail(-e, msg, msg_size, "%s: cannot be written: %s", name, strerror(e));
+        }
+        *direct = true;
+        return absolute(name, path, path_size, msg, msg_size);
+    }
     if (lstat(name, &st) == 0 && S_ISLNK(st.st_mode)) {
         /* the file the link names is replaced, not the link */
         char *real = realpath(name, NULL);
@@ -141,7 +210,9 @@ int hx_host_out_open(hx_host_out *o, const char *name, const char *suffix, char 
         /* by the name given: a writer that picks the format from the
          * extension sees that of the name, not the device's */
         rc = absolute(name, o->file, sizeof o->file, msg, msg_size);
-        if (rc == 0 && (o->f = fopen(o->file, "w")) == NULL) {
+        /* appended to: a device or FIFO does not care, and a file reached
+         * through a descriptor (/dev/stdout >> log) keeps what it holds */
+        if (rc == 0 && (o->f = fopen(o->file, "a")) == NULL) {
             int e = errno;
             rc = fail(-e, msg, msg_size, "%s: cannot open: %s", name, strerror(e));
         }

@@ -5,7 +5,8 @@
  * else, and says when the directory could not be synced, a discard leaves it
  * byte for byte, a write that fails (a full disk, by the file-size limit:
  * EFBIG) is reported and replaces nothing, a device or FIFO is written in
- * place (and probed without creating anything), a name that cannot be
+ * place (and probed without creating anything), so is a name that leads
+ * to an open descriptor (appended to), a name that cannot be
  * written is refused at open, and a set is renamed only when every member
  * is complete.  Expected values are the bytes
  * written here, the modes set here (0666 less a umask of 022 is 0644), the
@@ -260,6 +261,52 @@ static void devices_are_written_in_place(void **state)
     assert_true(S_ISCHR(st.st_mode));
 }
 
+/* A name that leads to an open descriptor (/dev/fd/N, /proc/self/fd/N, or
+ * a link to one, as /dev/stdout is) is written through it: a pipe gets the
+ * bytes (its link cannot be followed by name), and a file the descriptor
+ * has open for appending keeps what it held and stays the same file. */
+static void descriptor_names_are_written_through(void **state)
+{
+    (void)state;
+    static hx_host_out o;
+    char name[64];
+    int p[2];
+    assert_int_equal(pipe(p), 0);
+    snprintf(name, sizeof name, "/dev/fd/%d", p[1]);
+    assert_int_equal(hx_host_out_open(&o, name, NULL, msg, sizeof msg), 0);
+    assert_true(o.direct);
+    assert_int_equal(hx_host_out_printf(&o, "through the pipe\n"), 0);
+    assert_int_equal(hx_host_out_commit(&o, msg, sizeof msg), 0);
+    assert_int_equal(close(p[1]), 0);
+    char got[64];
+    assert_int_equal(read(p[0], got, sizeof got), 17);
+    assert_memory_equal(got, "through the pipe\n", 17);
+    assert_int_equal(close(p[0]), 0);
+
+    put(at("log.txt"), "old\n", 4);
+    struct stat before, after;
+    assert_int_equal(stat(at("log.txt"), &before), 0);
+    int fd = open(at("log.txt"), O_WRONLY | O_APPEND);
+    assert_true(fd >= 0);
+    snprintf(name, sizeof name, "/proc/self/fd/%d", fd);
+    assert_int_equal(symlink(name, at("out")), 0);
+    for (int k = 0; k < 2; k++) {
+        assert_int_equal(hx_host_out_open(&o, k == 0 ? name : at("out"), NULL, msg, sizeof msg), 0);
+        assert_true(o.direct);
+        assert_int_equal(hx_host_out_printf(&o, "new %d\n", k), 0);
+        assert_int_equal(hx_host_out_commit(&o, msg, sizeof msg), 0);
+    }
+    assert_int_equal(close(fd), 0);
+    assert_holds(at("log.txt"), "old\nnew 0\nnew 1\n", 16);
+    assert_int_equal(stat(at("log.txt"), &after), 0);
+    assert_true(after.st_ino == before.st_ino);
+    assert_int_equal(names_in(scratch, ".log.txt.part-"), 0);
+
+    /* the descriptor closed: nothing open there to write to */
+    assert_int_equal(hx_host_out_open(&o, name, NULL, msg, sizeof msg), -ENOENT);
+    assert_non_null(strstr(msg, name));
+}
+
 static void link_is_followed(void **state)
 {
     (void)state;
@@ -469,6 +516,8 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test_setup_teardown(failed_write_is_reported_and_replaces_nothing, scratch_make,
                                     scratch_remove),
     cmocka_unit_test_setup_teardown(devices_are_written_in_place, scratch_make, scratch_remove),
+    cmocka_unit_test_setup_teardown(descriptor_names_are_written_through, scratch_make,
+                                    scratch_remove),
     cmocka_unit_test_setup_teardown(link_is_followed, scratch_make, scratch_remove),
     cmocka_unit_test_setup_teardown(names_that_cannot_be_written_are_refused_at_open,
                                     scratch_make, scratch_remove),

@@ -17,7 +17,10 @@
  * give it them (root, or the old file's owner when in its group);
  * otherwise it is the writer's, with the old permission bits (0777) only.
  * A NAME that exists and is not a regular file (/dev/null, /dev/full, a
- * FIFO) is written directly: there is nothing to rename.
+ * FIFO) is written directly: there is nothing to rename.  So is one that
+ * leads to an open descriptor (/dev/stdout, /dev/fd/N, /proc/self/fd/N):
+ * the pipe or file it has open is appended to, never replaced, as a shell
+ * redirection (even ">> log") means.
  *
  * Use: hx_host_out_open(), then write to o->f (or let a writer that takes a
  * file name write o->file, leaving o->f unused), then hx_host_out_commit()
@@ -68,14 +71,17 @@ typedef struct hx_host_out {
  * @param path      receives name with its directory (and name itself, when it
  *                  is a link) resolved
  * @param path_size size of path
- * @param direct    receives true when name exists and is not a regular file
+ * @param direct    receives true when name exists and is not a regular file,
+ *                  or leads to an open descriptor (its path is then name made
+ *                  absolute)
  * @param msg       receives "NAME: reason" on failure
  * @retval 0        *path and *direct written
  * @retval -EINVAL  the name is empty
  * @retval -EISDIR  name is a directory, or names one ("dir/", "..")
  * @retval -ENAMETOOLONG the resolved name does not fit path
  * @retval other    the negative errno of resolving the directory or the link
- *                  (-ENOENT: no such directory, or a link to nothing), or of
+ *                  (-ENOENT: no such directory, a link to nothing, or a
+ *                  descriptor that is not open), or of
  *                  the access check of an existing name that cannot be
  *                  written (-EACCES)
  */
