@@ -4,6 +4,7 @@
 #include "hexavis/status.h"
 
 #include <errno.h>
+#include <limits.h>
 #include <net/if.h>
 #include <poll.h>
 #include <stdio.h>
@@ -194,7 +195,12 @@ static int wait_io(hx_can_socketcan *sc, bool want_rx, uint64_t deadline)
         else if (sc->backoff_until_ns < until)
             until = sc->backoff_until_ns;
     }
-    int64_t timeout_ns = until == NO_DEADLINE ? -1 : until > now ? (int64_t)(until - now) : 0;
+    /* a span beyond int64 (a timeout of ~292 years) waits that long, which
+     * poll's negative "forever" is not */
+    int64_t timeout_ns = until == NO_DEADLINE ? -1
+                         : until <= now       ? 0
+                         : until - now > (uint64_t)INT64_MAX ? INT64_MAX
+                                                            : (int64_t)(until - now);
     int n = sc->sys->poll(&p, 1, timeout_ns);
     if (n < 0)
         return errno == EINTR ? 0 : -errno;
@@ -634,6 +640,10 @@ const char *hx_can_socketcan_strerror(int err, const char *ifname, char *buf, si
 
     if (buf == NULL || size == 0u)
         return "";
+    if (err == INT_MIN) { /* not an errno, and -err would overflow */
+        snprintf(buf, size, "%s: unknown error %d", n, err);
+        return buf;
+    }
     switch (-err) {
     case 0:
         snprintf(buf, size, "%s: ok", n);

@@ -14,6 +14,7 @@
 #include "../../drivers/can_socketcan_sys.h"
 
 #include <errno.h>
+#include <limits.h>
 #include <linux/can.h>
 #include <linux/can/error.h>
 #include <linux/can/raw.h>
@@ -399,6 +400,12 @@ static void test_open_errors(void **state)
     hx_can_frame f = hx_test_frame_fill(0x201, 0, 1, 0);
     assert_int_equal(hx_can_send(&SC.dev, &f, 0), -EBADF);
     assert_int_equal(hx_can_recv(&SC.dev, &f, NULL, 0), -EBADF);
+
+    /* a value that is no errno at all is worded, not negated (UBSan
+     * catches -INT_MIN) */
+    char buf[64];
+    assert_string_equal(hx_can_socketcan_strerror(INT_MIN, "can7", buf, sizeof buf),
+                        "can7: unknown error -2147483648");
 }
 
 static void test_no_kernel_timestamps_is_not_fatal(void **state)
@@ -877,6 +884,20 @@ static void test_recv_timeout_sleeps_in_poll(void **state)
     assert_int_equal(F.poll_calls, 1);
 }
 
+/* A timeout longer than int64 nanoseconds (~292 years) is a wait that
+ * long: poll is never asked to block forever (the fake fails then), and
+ * the fake clock has run at least that far when the call gives up. */
+static void test_recv_timeout_beyond_int64_ns_is_finite(void **state)
+{
+    (void)state;
+    hx_can *dev = open_dev(8, 0);
+    hx_can_frame f;
+    uint64_t t0 = F.mono_ns;
+    assert_int_equal(hx_can_recv(dev, &f, NULL, INT64_MAX), -EAGAIN);
+    assert_true(F.mono_ns - t0 >= (uint64_t)INT64_MAX);
+    assert_true(F.poll_calls <= 2);
+}
+
 static const struct CMUnitTest tests[] = {
     cmocka_unit_test_setup_teardown(test_open_sets_up_socket, setup, teardown),
     cmocka_unit_test_setup_teardown(test_open_errors, setup, teardown),
@@ -896,6 +917,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test_setup_teardown(test_rx_ctrunc_counted, setup, teardown),
     cmocka_unit_test_setup_teardown(test_error_frames_decoded, setup, teardown),
     cmocka_unit_test_setup_teardown(test_recv_timeout_sleeps_in_poll, setup, teardown),
+    cmocka_unit_test_setup_teardown(test_recv_timeout_beyond_int64_ns_is_finite, setup, teardown),
     cmocka_unit_test_setup_teardown(test_bus_off_refuses_until_restart, setup, teardown),
     cmocka_unit_test_setup_teardown(test_socket_error_ends_the_wait, setup, teardown),
     cmocka_unit_test_setup_teardown(test_socket_failure_ends_recv, setup, teardown),

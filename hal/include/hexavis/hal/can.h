@@ -40,7 +40,9 @@
 extern "C" {
 #endif
 
-/** timeout_us value: wait as long as it takes. */
+/** timeout_us value: wait as long as it takes (so does any negative
+ *  timeout_us; a positive one longer than the clock can count, ~292 years,
+ *  is a wait that long, not forever). */
 #define HX_CAN_FOREVER (-1)
 
 /** Longest interface name hx_can_open() accepts, without the terminating NUL. */
