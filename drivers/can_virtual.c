@@ -95,8 +95,10 @@ static int v_send(hx_can *dev, const hx_can_frame *frame, int64_t timeout_us)
     uint64_t wall_ns = 0u;
     f.timestamp_ns = 0u;
     if (ep->bus->clock != NULL) {
-        if (hx_clock_now_ns(ep->bus->clock, &f.timestamp_ns) != 0)
-            f.timestamp_ns = 0u;
+        if (hx_clock_now_ns(ep->bus->clock, &f.timestamp_ns) != 0 ||
+            f.timestamp_ns < ep->bus->last_ns)
+            f.timestamp_ns = ep->bus->last_ns;
+        ep->bus->last_ns = f.timestamp_ns;
         if (hx_clock_wall_ns(ep->bus->clock, &wall_ns) != 0)
             wall_ns = 0u;
     }
@@ -183,6 +185,7 @@ int hx_can_vbus_init(hx_can_vbus *bus, const hx_clock *clock)
         return -EINVAL;
     bus->first = NULL;
     bus->clock = clock;
+    bus->last_ns = 0u;
     return 0;
 }
 

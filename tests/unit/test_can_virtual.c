@@ -8,11 +8,15 @@
 typedef struct fake_clock {
     hx_clock base;
     uint64_t mono_ns, wall_ns;
+    int now_err; /* what now_ns returns, 0 when it reads */
 } fake_clock;
 
 static int fake_now(const hx_clock *c, uint64_t *now)
 {
-    *now = ((const fake_clock *)(const void *)c)->mono_ns;
+    const fake_clock *fc = (const fake_clock *)(const void *)c;
+    if (fc->now_err != 0)
+        return fc->now_err;
+    *now = fc->mono_ns;
     return 0;
 }
 
@@ -239,6 +243,18 @@ static void test_error_injection_bus_state(void **state)
     assert_int_equal(hx_can_send(a, &f, 0), -ENETDOWN);
     assert_int_equal(hx_can_send(b, &f, 0), 0); /* a bus-off node hears nothing */
     assert_int_equal(hx_can_recv(a, &g, NULL, 0), -EAGAIN);
+    /* what it had received before going bus-off stays readable, as in a
+     * socket's queue */
+    hx_can_virtual_inject_counters(&r.ep[1], 0, 0);
+    while (hx_can_recv(&r.ep[2].dev, &g, NULL, 0) == 0)
+        ; /* what the sends above left there */
+    hx_can_frame before = mk(0x181, 0, 2, 7);
+    assert_int_equal(hx_can_send(b, &before, 0), 0);
+    hx_can_virtual_inject_counters(&r.ep[2], 256, 0);
+    assert_int_equal(hx_can_send(b, &f, 0), 0);
+    assert_int_equal(hx_can_recv(&r.ep[2].dev, &g, NULL, 0), 0);
+    assert_int_equal(g.id, 0x181);
+    assert_int_equal(hx_can_recv(&r.ep[2].dev, &g, NULL, 0), -EAGAIN);
     hx_can_virtual_inject_counters(&r.ep[0], 300, 0); /* still bus-off: no new transition */
     hx_can_virtual_inject_counters(&r.ep[0], 0, 0);   /* restarted */
     expect_state(a, HX_CAN_STATE_ERROR_ACTIVE, 0, 0);
@@ -249,6 +265,31 @@ static void test_error_injection_bus_state(void **state)
     assert_int_equal(st.bus_off_count, 1);
     assert_int_equal(st.bus_errors, 8);
     assert_int_equal(hx_can_virtual_inject_counters(NULL, 0, 0), -EINVAL);
+}
+
+/* Stamps never go back: a clock reading that fails, or one earlier than
+ * the last (a clock set back), repeats the last stamp. */
+static void test_timestamps_never_go_back(void **state)
+{
+    (void)state;
+    rig r;
+    rig_up(&r, 8);
+    hx_can *a = &r.ep[0].dev, *b = &r.ep[1].dev;
+    hx_can_frame f = mk(0x201, 0, 1, 0), g;
+    r.clk.mono_ns = 5000;
+    assert_int_equal(hx_can_send(a, &f, 0), 0);
+    r.clk.now_err = -EIO;
+    assert_int_equal(hx_can_send(a, &f, 0), 0);
+    r.clk.now_err = 0;
+    r.clk.mono_ns = 4000;
+    assert_int_equal(hx_can_send(a, &f, 0), 0);
+    r.clk.mono_ns = 6000;
+    assert_int_equal(hx_can_send(a, &f, 0), 0);
+    static const uint64_t want[] = {5000, 5000, 5000, 6000};
+    for (int k = 0; k < 4; k++) {
+        assert_int_equal(hx_can_recv(b, &g, NULL, 0), 0);
+        assert_int_equal(g.timestamp_ns, want[k]);
+    }
 }
 
 static void test_send_failure_injection(void **state)
@@ -354,6 +395,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_filters),
     cmocka_unit_test(test_rx_overflow_counted),
     cmocka_unit_test(test_error_injection_bus_state),
+    cmocka_unit_test(test_timestamps_never_go_back),
     cmocka_unit_test(test_send_failure_injection),
     cmocka_unit_test(test_arguments),
     cmocka_unit_test(test_null_ops_give_enosys),

@@ -13,7 +13,9 @@
  * Faults for tests: hx_can_virtual_inject_counters() sets the endpoint's
  * error counters and with them its bus state, hx_can_virtual_fail_sends()
  * makes the next sends fail (with -ENOBUFS, say).  A bus-off endpoint
- * neither sends (-ENETDOWN) nor receives, like a controller off the bus.
+ * neither sends (-ENETDOWN) nor takes frames from the bus, like a
+ * controller off the bus; what it had received before stays readable, as
+ * in a socket's queue.
  *
  * All memory is the caller's: the bus and endpoint structs (their members are
  * private; use the functions).  No heap, no threads, no OS calls.
@@ -45,6 +47,7 @@ typedef struct hx_can_virtual hx_can_virtual;
 typedef struct hx_can_vbus {
     hx_can_virtual *first; /* private: open endpoints */
     const hx_clock *clock; /* private */
+    uint64_t last_ns;      /* private: the latest stamp, kept when the clock fails */
 } hx_can_vbus;
 
 typedef struct hx_can_virtual_config {
@@ -76,7 +79,9 @@ struct hx_can_virtual {
  * @brief Make an empty bus.
  * @param bus the bus
  * @param clock stamps every delivered frame (hx_clock_now_ns(), and
- *        hx_clock_wall_ns() when it has one); NULL leaves timestamps 0
+ *        hx_clock_wall_ns() when it has one; a reading that fails, or one
+ *        earlier than the last, repeats the last stamp, so that stamps never
+ *        go back); NULL leaves timestamps 0
  * @retval 0 success
  * @retval -EINVAL bus is NULL
  */
