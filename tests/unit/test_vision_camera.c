@@ -525,12 +525,47 @@ static void cv_sequence_pairs(void **state)
     assert_int_equal(hx_camera_close(dev), 0);
 }
 
+/* hal/camera.h's caller image: its sizes worked by hand, and a width
+ * whose row cannot be told in stride_bytes (3 x 0x55555556 is 2^32 + 2) is
+ * an image without data, which a grab refuses, not one with a wrapped
+ * stride of 2. */
+static void caller_image_sizes(void **state)
+{
+    (void)state;
+    static uint8_t px[4];
+    hx_image im = hx_image_caller_bgr8(px, 640, 480);
+    assert_ptr_equal(im.data, px);
+    assert_int_equal(im.stride_bytes, 1920);
+    assert_int_equal(im.capacity_bytes, 921600);
+    assert_int_equal(im.owner, HX_IMAGE_CALLER);
+    im = hx_image_caller_bgr8(px, 0x55555555u, 1);
+    assert_ptr_equal(im.data, px);
+    assert_int_equal(im.stride_bytes, 0xFFFFFFFFu);
+    im = hx_image_caller_bgr8(px, 0x55555556u, 1);
+    assert_null(im.data);
+
+    hx_camera_files cam;
+    hx_camera_files_init(&cam);
+    char l[160], r[160];
+    mkdir_rel("S");
+    write_rel("S/l.png", 0, 0, W, H);
+    write_rel("S/r.png", 0, 1, W, H);
+    path_of(l, sizeof l, "S/l.png");
+    path_of(r, sizeof r, "S/r.png");
+    assert_int_equal(hx_camera_open(&cam.dev, l, r), 0);
+    static uint8_t buf[W * H * 3];
+    hx_stereo_frame c = {im, hx_image_caller_bgr8(buf, W, H), 0};
+    assert_int_equal(hx_camera_grab(&cam.dev, &c, 0), -EINVAL);
+    assert_int_equal(hx_camera_close(&cam.dev), 0);
+}
+
 int main(int argc, char **argv)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(files_pair),
         cmocka_unit_test(files_dirs_sorted),
         cmocka_unit_test(files_errors),
+        cmocka_unit_test(caller_image_sizes),
         cmocka_unit_test(cv_bad_sources),
         cmocka_unit_test(cv_sequence_pairs),
     };

@@ -78,13 +78,18 @@ typedef struct hx_image {
 
 /**
  * @brief A caller-owned, tightly packed BGR8 image over @p data, which
- *        holds width_px * height_px * 3 bytes.
+ *        holds width_px * height_px * 3 bytes.  A size whose row (3
+ *        width_px) does not fit stride_bytes, or whose bytes do not fit a
+ *        size_t, gives an image with data NULL, which hx_camera_grab()
+ *        refuses (-EINVAL).
  */
 static inline hx_image hx_image_caller_bgr8(uint8_t *data, uint32_t width_px,
                                             uint32_t height_px)
 {
     hx_image im;
-    im.data = data;
+    bool fits = width_px <= UINT32_MAX / 3u &&
+                (height_px == 0u || (size_t)width_px * 3u <= SIZE_MAX / height_px);
+    im.data = fits ? data : NULL;
     im.capacity_bytes = (size_t)width_px * height_px * 3u;
     im.width_px = width_px;
     im.height_px = height_px;
