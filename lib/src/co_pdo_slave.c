@@ -95,13 +95,6 @@ static bool is_valid(const hx_pdo_slave_pdo *d)
     return (d->cob_id & HX_CO_COBID_INVALID) == 0;
 }
 
-/* CiA 301 §7.3.5 restricted CAN-IDs, which no PDO may use. */
-static bool restricted_id(uint32_t id)
-{
-    return id <= 0x07Fu || (id >= 0x101u && id <= 0x180u) || (id >= 0x581u && id <= 0x5FFu) ||
-           (id >= 0x601u && id <= 0x67Fu) || (id >= 0x6E0u && id <= 0x6FFu) || id >= 0x701u;
-}
-
 /* Check one mapping word against the dictionary. */
 static uint32_t resolve(const hx_od *od, uint32_t word, bool tpdo, const hx_od_entry **out)
 {
@@ -174,7 +167,7 @@ static uint32_t write_comm(hx_pdo_slave_pdo *d, uint8_t sub, const uint8_t *data
         uint32_t id = v & HX_CAN_SFF_MASK;
         if ((v & COBID_RESERVED_BITS) != 0 ||
             (valid && is_valid(d) && id != (d->cob_id & HX_CAN_SFF_MASK)) ||
-            (valid && restricted_id(id)) || (valid && d->map_count == 0))
+            (valid && hx_co_id_restricted(id)) || (valid && d->map_count == 0))
             return HX_SDO_ABORT_INVALID_VALUE;
         if (valid != is_valid(d))
             restart(d);

@@ -352,6 +352,27 @@ static void test_sdo_objects(void **state)
     assert_int_equal(sdo_abort(&r), 0x06090030u);
     /* 0x1000 is read-only */
     assert_int_equal(dl32(&r, 0x1000, 0, 0), 0x06010002u);
+
+    /* SYNC and EMCY COB-IDs (CiA 301 §7.3.5, §7.5.2.5, §7.5.2.17): no
+     * restricted CAN-ID (0x000-0x07F, 0x101-0x180, 0x581-0x5FF, 0x601-0x67F,
+     * 0x6E0-0x6FF, 0x701-0x7FF); the EMCY's only while it does not exist */
+    static const uint32_t restricted[] = {0x000, 0x07F, 0x101, 0x180, 0x581, 0x5FF,
+                                          0x601, 0x67F, 0x6E0, 0x6FF, 0x701, 0x7FF};
+    for (unsigned k = 0; k < sizeof restricted / sizeof restricted[0]; k++) {
+        assert_int_equal(dl32(&r, 0x1005, 0, restricted[k]), 0x06090030u);
+        assert_int_equal(dl32(&r, 0x1014, 0, 0x80000000u | restricted[k]), 0);
+        assert_int_equal(dl32(&r, 0x1014, 0, restricted[k]), 0x06090030u);
+    }
+    assert_int_equal(dl32(&r, 0x1005, 0, 0x081), 0);
+    assert_int_equal(dl32(&r, 0x1005, 0, 0x080), 0);
+    assert_int_equal(dl32(&r, 0x1014, 0, 0x80000000u | 0x0A0), 0); /* not existing: any id */
+    assert_int_equal(dl32(&r, 0x1014, 0, 0x0A0), 0);                /* made to exist */
+    assert_int_equal(dl32(&r, 0x1014, 0, 0x0A1), 0x06090030u);      /* changed while it exists */
+    assert_int_equal(hx_sdo_client_upload_value(&r.sdo, 0x1014, 0), HX_OK);
+    assert_int_equal(sdo_run(&r), HX_OK);
+    hx_sdo_client_value_u32(&r.sdo, &v);
+    assert_int_equal(v, 0x0A0u);
+    assert_int_equal(dl32(&r, 0x1014, 0, 0x0A0), 0); /* the same id again */
 }
 
 static void test_remap_rules(void **state)

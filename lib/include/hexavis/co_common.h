@@ -60,6 +60,18 @@ static inline bool hx_co_node_id_valid(unsigned node_id)
     return node_id >= HX_CO_NODE_ID_MIN && node_id <= HX_CO_NODE_ID_MAX;
 }
 
+/**
+ * @return true for an 11-bit CAN-ID that CiA 301 §7.3.5 restricts: no
+ *         configurable SYNC, TIME, EMCY, PDO or SDO COB-ID may use it
+ *         (0x000, 0x001-0x07F, 0x101-0x180, 0x581-0x5FF, 0x601-0x67F,
+ *         0x6E0-0x6FF, 0x701-0x7FF).
+ */
+static inline bool hx_co_id_restricted(uint32_t id)
+{
+    return id <= 0x07Fu || (id >= 0x101u && id <= 0x180u) || (id >= 0x581u && id <= 0x5FFu) ||
+           (id >= 0x601u && id <= 0x67Fu) || (id >= 0x6E0u && id <= 0x6FFu) || id >= 0x701u;
+}
+
 /** @return the COB-ID fc + node_id (no range check). */
 static inline uint32_t hx_co_cob_id(uint32_t fc, uint8_t node_id)
 {
