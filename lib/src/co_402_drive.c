@@ -47,14 +47,17 @@ int hx_402_drive_init(hx_402_drive *d, const hx_402_drive_config *cfg)
     return HX_OK;
 }
 
+static bool mode_supported(int8_t mode)
+{
+    return mode == 0 || mode == (int8_t)HX_402_MODE_CSP || mode == (int8_t)HX_402_MODE_CST;
+}
+
 static uint32_t mode_hook(void *ctx, const hx_od_entry *e, const uint8_t *data, size_t size)
 {
     (void)ctx;
     (void)e;
     (void)size;
-    return (data[0] == 0 || data[0] == HX_402_MODE_CSP || data[0] == HX_402_MODE_CST)
-               ? 0
-               : HX_SDO_ABORT_INVALID_VALUE;
+    return mode_supported((int8_t)data[0]) ? 0 : HX_SDO_ABORT_INVALID_VALUE;
 }
 
 static hx_od_entry var(uint16_t index, uint8_t sub, hx_od_type type, hx_od_access access,
@@ -245,8 +248,11 @@ int hx_402_drive_process(hx_402_drive *d, uint64_t now_ns, uint32_t *events)
         return HX_EINVAL;
     *events = 0;
     before = d->state;
-    /* The mode switches at once: no mode needs a ramp to change here. */
-    d->mode_display = d->mode;
+    /* The mode switches at once: no mode needs a ramp to change here.  An
+     * RPDO stores 0x6060 without the SDO path's check, so a mode this drive
+     * does not have is not taken on: 0x6061 keeps the one in force. */
+    if (mode_supported(d->mode))
+        d->mode_display = d->mode;
 
     reset_bit = (d->controlword & CW_FAULT_RESET_BIT) != 0;
     edge = reset_bit && !d->last_reset_bit;

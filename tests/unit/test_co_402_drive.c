@@ -332,6 +332,14 @@ static void test_od_entries(void **state)
     assert_int_equal(hx_od_write_int(&od, 0x6060, 0, 8), 0u);
     assert_int_equal(d.mode, 8);
     assert_int_equal(hx_od_write_int(&od, 0x6060, 0, 9), 0x06090030u);
+    /* an RPDO stores without that check: the mode is still not taken on */
+    uint32_t ev;
+    assert_int_equal(hx_402_drive_process(&d, 0, &ev), HX_OK);
+    assert_int_equal(d.mode_display, 8);
+    assert_true(hx_od_entry_set_int(hx_od_find(&od, 0x6060, 0, NULL), 5));
+    assert_int_equal(d.mode, 5);
+    assert_int_equal(hx_402_drive_process(&d, 0, &ev), HX_OK);
+    assert_int_equal(d.mode_display, 8);
     assert_int_equal(hx_od_write_int(&od, 0x6041, 0, 9), 0x06010002u);
     assert_int_equal(hx_od_read_int(&od, 0x6072, 0, &v), 0u);
     assert_int_equal(v, 3000);

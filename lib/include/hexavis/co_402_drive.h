@@ -162,7 +162,9 @@ int hx_402_drive_fault(hx_402_drive *d, uint16_t code);
 int hx_402_drive_set_stuck(hx_402_drive *d, bool stuck);
 
 /**
- * @brief One step: mode display, one transition, statusword.
+ * @brief One step: mode display (0x6061 takes 0x6060 when it is a mode
+ *        this drive has; a value an RPDO wrote that it has not leaves
+ *        0x6061 as it was), one transition, statusword.
  * @param events receives hx_402_drive_event bits
  * @retval HX_OK     done
  * @retval HX_EINVAL a pointer is NULL
