@@ -254,6 +254,32 @@ static void test_boot_not_402(void **state)
     assert_int_equal(res.value, 0x191u);
 }
 
+/* A device type announced as 8 bytes (a segmented upload) cannot be an
+ * UNSIGNED32: the client, with room for 4, aborts it with 0x05040005 (out
+ * of memory), and the boot ends with HX_ENOSPC, as documented. */
+static void test_boot_reply_too_long(void **state)
+{
+    (void)state;
+    rig r;
+    hx_boot_config c = small_config();
+    rig_init(&r, &c);
+    exch s[3];
+    memcpy(s, happy, 2 * sizeof s[0]);
+    const fr longer = SDO_IN(0x41, 0x00, 0x10, 0x00, 0x08, 0x00, 0x00, 0x00);
+    const fr abort_out = SDO_OUT(0x80, 0x00, 0x10, 0x00, 0x05, 0x00, 0x04, 0x05);
+    const fr none = NONE;
+    s[1].in = longer;
+    s[2].out = abort_out;
+    s[2].in = none;
+    size_t played;
+    assert_int_equal(play(&r, s, 3, &played), HX_ENOSPC);
+    assert_int_equal(played, 3);
+    hx_boot_result res = hx_boot_result_get(&r.boot);
+    assert_int_equal(res.step, HX_BOOT_DEVICE_TYPE);
+    assert_int_equal(res.cause, HX_BOOT_CAUSE_SDO_ABORT);
+    assert_int_equal(res.abort_code, 0x05040005u);
+}
+
 static void test_boot_sdo_timeout(void **state)
 {
     (void)state;
@@ -492,6 +518,7 @@ static const struct CMUnitTest tests[] = {
     cmocka_unit_test(test_boot_missing_bootup),
     cmocka_unit_test(test_boot_bootup_at_deadline),
     cmocka_unit_test(test_boot_not_402),
+    cmocka_unit_test(test_boot_reply_too_long),
     cmocka_unit_test(test_boot_sdo_timeout),
     cmocka_unit_test(test_boot_optional_identity),
     cmocka_unit_test(test_boot_wrong_vendor),

@@ -164,6 +164,8 @@ bool hx_boot_rx(hx_boot *b, const hx_can_frame *f);
  * @retval HX_OK the drive is configured and started (repeated until restart)
  * @retval HX_ETIMEOUT no boot-up, no SDO response, or 0x6061 never matched
  * @retval HX_EPROTO an SDO abort, or a wrong device type or identity
+ * @retval HX_ENOSPC a reply longer than the entry read (the client aborted
+ *         it with 0x05040005; cause HX_BOOT_CAUSE_SDO_ABORT)
  * @retval HX_EINVAL NULL pointer or never started
  * The failure status repeats, without tx, until hx_boot_start.
  */
