@@ -472,9 +472,23 @@ void detect_colour(hx_detector *d, const cv::Mat &bgr, hx_detect_result *out)
     }
 }
 
+// A tag36h11 is 8 x 8 cells with its border, one pixel each at the least;
+// libapriltag itself reads out of bounds on an image 2 px high.
+const int TAG_MIN_PX = 8;
+
 void detect_tags(hx_detector *d, const cv::Mat &bgr, hx_detect_result *out)
 {
     const hx_detect_config &cfg = d->cfg;
+    if (bgr.cols < TAG_MIN_PX || bgr.rows < TAG_MIN_PX) {
+        for (int i = 0; i < HX_MARKER_COUNT; i++) {
+            out->m[i] = hx_detect_marker();
+            out->m[i].status = HX_DETECT_MISSING;
+            set_reason(out->m[i], "the image (%.0f x %.0f px) is smaller than a tag can be "
+                                  "(%.0f px a side)",
+                       bgr.cols, bgr.rows, TAG_MIN_PX);
+        }
+        return;
+    }
     cv::cvtColor(bgr, d->gray, cv::COLOR_BGR2GRAY);
     image_u8_t im = {d->gray.cols, d->gray.rows, (int32_t)d->gray.step[0], d->gray.data};
     zarray_t *dets = apriltag_detector_detect(d->td, &im);

@@ -480,6 +480,25 @@ static void tags(void **state)
     hx_assert_near(r.m[0].u_px, 85.0, 0.1);
     hx_assert_near(r.m[0].v_px, 85.0, 0.1);
     hx_assert_near(r.m[0].area_px, 2500.0, 25.0);
+
+    /* images too small to hold a tag (libapriltag reads out of bounds on
+     * one 2 px high, ASan sees it): every tag missing, the size named */
+    static uint8_t px[640 * 7 * 3];
+    static const uint32_t sizes[][2] = {{640, 1}, {1, 2}, {2, 2}, {1, 1}, {7, 640 / 7}, {640, 7}};
+    for (size_t k = 0; k < sizeof sizes / sizeof sizes[0]; k++) {
+        hx_image small = hx_image_caller_bgr8(px, sizes[k][0], sizes[k][1]);
+        assert_int_equal(hx_detect(d, &small, &r), HX_OK);
+        char want[120];
+        snprintf(want, sizeof want, "the image (%u x %u px) is smaller than a tag can be (8 px a side)",
+                 (unsigned)sizes[k][0], (unsigned)sizes[k][1]);
+        for (int i = 0; i < HX_MARKER_COUNT; i++) {
+            assert_int_equal(r.m[i].status, HX_DETECT_MISSING);
+            assert_string_equal(r.m[i].reason, want);
+        }
+    }
+    hx_image smallest = hx_image_caller_bgr8(px, 8, 8); /* goes to libapriltag */
+    assert_int_equal(hx_detect(d, &smallest, &r), HX_OK);
+    assert_string_equal(r.m[0].reason, "no tag36h11 tag with ID 0");
     hx_detector_destroy(d);
     tag36h11_destroy(tf);
 }
