@@ -17,6 +17,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 static void usage(FILE *f)
 {
@@ -32,7 +33,8 @@ static void usage(FILE *f)
           "  --left FILE, --right FILE       one stereo pair (PNG, JPEG)\n"
           "  --left-dir DIR, --right-dir DIR  sequences, paired in sorted name order\n"
           "  --calib FILE      calibration YAML (hx-calib); without it the images are\n"
-          "                    taken as rectified with the paper's rig (f 700 px, 120 mm)\n"
+          "                    taken as rectified 640x480 ones of the paper's rig (f 700\n"
+          "                    px, 120 mm); other sizes are refused\n"
           "  --method M        none | bfo | rigid (default: [pipeline] method of\n"
           "                    --config, else rigid)\n"
           "  --markers K       colour (or color) | apriltag (default: [detect] kind of\n"
@@ -185,6 +187,16 @@ int main(int argc, char **argv)
         cfg.calib = &calib;
     }
 
+    /* one file (or folder) as both images gives zero disparity everywhere
+     * but where noise moves a centroid: a pose, far off, and exit 0 */
+    struct stat st_l, st_r;
+    if (stat(left, &st_l) == 0 && stat(right, &st_r) == 0 && st_l.st_dev == st_r.st_dev &&
+        st_l.st_ino == st_r.st_ino) {
+        fprintf(stderr, "hx-pose: %s and %s are the same %s: a stereo pair needs two images\n",
+                left, right, dirs != 0 ? "folder" : "file");
+        return 2;
+    }
+
     hx_camera_files cam;
     hx_camera_files_init(&cam);
     int rc = hx_camera_open(&cam.dev, left, right);
@@ -201,6 +213,15 @@ int main(int argc, char **argv)
                               (uint32_t)calib.image_height != fmt.height_px)) {
         fprintf(stderr, "hx-pose: %s is for %dx%d images, %s has %ux%u\n", calib_path,
                 calib.image_width, calib.image_height, left, fmt.width_px, fmt.height_px);
+        hx_camera_close(&cam.dev);
+        return 1;
+    }
+    /* the paper's rig has its principal point at the centre of its images */
+    const double rig_w = 2.0 * (double)cfg.rig.cx_px, rig_h = 2.0 * (double)cfg.rig.cy_px;
+    if (cfg.calib == NULL && (fmt.width_px != rig_w || fmt.height_px != rig_h)) {
+        fprintf(stderr, "hx-pose: without --calib the images are taken as the paper's rig's, "
+                        "%.0fx%.0f; %s has %ux%u (give its --calib)\n",
+                rig_w, rig_h, left, fmt.width_px, fmt.height_px);
         hx_camera_close(&cam.dev);
         return 1;
     }

@@ -443,6 +443,33 @@ err=$("$POSE" --help 2>&1 >/dev/full); rc=$?
 check "--help > /dev/full: exit 1 ($rc) and says so: $err" \
     test $rc -eq 1 -a -n "$(grep -F "hx-pose: standard output: " <<<"$err")"
 
+# One file as both images (by any name), or one folder as both sequences,
+# is refused: the same image twice holds no stereo (it gave a pose ~650 mm
+# off, exit 0).  Without --calib only the paper rig's 640x480 images are
+# taken: its principal point is their centre.
+ln -s "$D1/left.png" "$TMP/alias.png"
+for spec in "--left|$D1/left.png|--right|$D1/left.png|file" "--left|$D1/left.png|--right|$TMP/alias.png|file" \
+            "--left-dir|$D1|--right-dir|$D1/.|folder"; do
+    IFS='|' read -r o1 v1 o2 v2 what <<<"$spec"
+    err=$("$POSE" "$o1" "$v1" "$o2" "$v2" 2>&1 >/dev/null); rc=$?
+    check "$o1 $v1 $o2 $v2: exit 2 ($rc), the same $what named: $err" \
+        test $rc -eq 2 -a "$err" = "hx-pose: $v1 and $v2 are the same $what: a stereo pair needs two images"
+done
+python3 - "$TMP/small-l.png" "$TMP/small-r.png" <<'PY'
+import struct, sys, zlib
+w, h = 320, 240  # a plain grey PNG, written by hand
+def chunk(kind, data):
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+raw = b"".join(b"\0" + b"\x80" * (3 * w) for _ in range(h))
+png = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)) + \
+      chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b"")
+for name in sys.argv[1:]:
+    open(name, "wb").write(png)
+PY
+err=$("$POSE" --left "$TMP/small-l.png" --right "$TMP/small-r.png" 2>&1 >/dev/null); rc=$?
+check "a 320x240 pair without --calib: exit 1 ($rc), both sizes named: $err" \
+    test $rc -eq 1 -a "$err" = "hx-pose: without --calib the images are taken as the paper's rig's, 640x480; $TMP/small-l.png has 320x240 (give its --calib)"
+
 # Messages are whole after a long directory name (170 characters: a reason
 # cut at 255 characters ended mid-word), with their known final words; and a
 # message longer than hx-pose holds says it was cut.
