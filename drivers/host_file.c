@@ -75,3 +75,23 @@ int hx_host_png_complete(const char *path)
     fclose(f);
     return ok ? 0 : -EIO;
 }
+
+bool hx_host_jpeg_cut_short(const char *path)
+{
+    FILE *f = path != NULL ? fopen(path, "rb") : NULL;
+    if (f == NULL)
+        return false;
+    unsigned char b[512];
+    bool jpeg = fread(b, 1, 3, f) == 3 && b[0] == 0xFF && b[1] == 0xD8 && b[2] == 0xFF;
+    long size = jpeg && fseek(f, 0, SEEK_END) == 0 ? ftell(f) : -1;
+    size_t tail = size >= (long)sizeof b ? sizeof b : size > 0 ? (size_t)size : 0;
+    bool read = size > 0 && fseek(f, size - (long)tail, SEEK_SET) == 0 &&
+                fread(b, 1, tail, f) == tail;
+    fclose(f);
+    if (!jpeg || !read)
+        return false; /* not a JPEG, or unreadable: for the decoder to say */
+    /* zero padding after the marker is allowed, as decoders allow it */
+    while (tail > 0 && b[tail - 1] == 0x00)
+        tail--;
+    return !(tail >= 2 && b[tail - 2] == 0xFF && b[tail - 1] == 0xD9);
+}

@@ -7,6 +7,7 @@
 // negative error), since only it still sees each value as the file has it.
 #include "calib_cv.h"
 
+#include "hexavis/drivers/host_file.h"
 #include "hexavis/status.h"
 
 #include <opencv2/calib3d.hpp>
@@ -124,6 +125,11 @@ extern "C" int hx_vision_find_board(const char *path, int cols, int rows, float 
     // and OpenCV would also log a warning of its own.
     if (!readable(path, err, err_size))
         return HX_CALIB_EIO;
+    if (hx_host_jpeg_cut_short(path)) {
+        say(err, err_size, "%s: cannot read the image: a JPEG cut short (it has no end-of-image "
+                           "marker)", path);
+        return HX_CALIB_EIO;
+    }
     cv::Mat img;
     try {
         img = cv::imread(path, cv::IMREAD_GRAYSCALE);

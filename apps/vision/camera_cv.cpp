@@ -2,6 +2,8 @@
 // VideoCapture behind hal/camera.h.
 #include "camera.h"
 
+#include "hexavis/drivers/host_file.h"
+
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
@@ -145,6 +147,11 @@ int files_load(files_state *s, size_t i)
         std::error_code ec;
         if (!fs::exists(*names[k], ec)) {
             set_error(s->error, *names[k] + ": no such file");
+            return -EIO;
+        }
+        if (hx_host_jpeg_cut_short(names[k]->c_str())) {
+            set_error(s->error, *names[k] + ": cannot read the image: a JPEG cut short (it has no "
+                                            "end-of-image marker)");
             return -EIO;
         }
         cv::Mat raw = cv::imread(*names[k], cv::IMREAD_UNCHANGED);
@@ -450,7 +457,7 @@ extern "C" int hx_vision_image_read(const char *path, hx_image *img)
     if (!fs::exists(path, ec))
         return -ENOENT;
     cv::Mat m;
-    if (!to_bgr8(cv::imread(path, cv::IMREAD_UNCHANGED), m))
+    if (hx_host_jpeg_cut_short(path) || !to_bgr8(cv::imread(path, cv::IMREAD_UNCHANGED), m))
         return -EIO;
     const size_t n = (size_t)m.cols * (size_t)m.rows * 3u;
     uint8_t *buf = (uint8_t *)std::malloc(n);

@@ -79,6 +79,16 @@ cp "$D"/left01.jpg "$D"/right01.jpg "$D"/right02.jpg "$D"/left03.jpg "$D"/right0
 err=$("$CAL" --board 9x6 --squares --list "$TMP/list-missing.txt" --out "$TMP/e2.yaml" 2>&1 >/dev/null); rc=$?
 check "unreadable image: named, exit 1, no file" \
     test $rc -eq 1 -a -n "$(grep "missing.jpg: cannot read: No such file" <<<"$err")" -a ! -e "$TMP/e2.yaml"
+# A JPEG cut short decodes without an error (the missing rows grey) and may
+# still show its board: refused by name, by hx-calib and by hx-pose alike.
+head -c 20000 "$D/left02.jpg" >"$TMP/cut.jpg"
+printf 'left01.jpg right01.jpg\ncut.jpg right02.jpg\nleft03.jpg right03.jpg\n' >"$TMP/list-cut.txt"
+err=$("$CAL" --board 9x6 --squares --list "$TMP/list-cut.txt" --out "$TMP/e2c.yaml" 2>&1 >/dev/null); rc=$?
+check "a JPEG cut short: named, exit 1, no file (exit $rc): $err" \
+    test $rc -eq 1 -a -n "$(grep -F "cut.jpg: cannot read the image: a JPEG cut short" <<<"$err")" -a ! -e "$TMP/e2c.yaml"
+err=$("$POSE" --left "$TMP/cut.jpg" --right "$D/right02.jpg" 2>&1 >/dev/null); rc=$?
+check "hx-pose, a JPEG cut short: exit 1, named (exit $rc): $err" \
+    test $rc -eq 1 -a "$err" = "hx-pose: $TMP/cut.jpg: cannot read the image: a JPEG cut short (it has no end-of-image marker)"
 err=$("$CAL" --board 10x7 --squares --list "$D/stereo_calib.xml" --out "$TMP/e3.yaml" 2>&1 >/dev/null); rc=$?
 check "wrong board size: explained, exit 1, no file" \
     test $rc -eq 1 -a -n "$(grep "only 0 of 13 pairs show a 10x7 board" <<<"$err")" -a ! -e "$TMP/e3.yaml"

@@ -1,11 +1,13 @@
 /**
  * @file host_file.h
  * @brief Files on the host: reading a whole one (the programs' config
- *        files), checking that a written PNG is whole.
+ *        files), checking that a written PNG is whole and that a JPEG read
+ *        is not cut short.
  */
 #ifndef HEXAVIS_DRIVERS_HOST_FILE_H
 #define HEXAVIS_DRIVERS_HOST_FILE_H
 
+#include <stdbool.h>
 #include <stddef.h>
 
 #ifdef __cplusplus
@@ -35,6 +37,16 @@ int hx_host_read_file(const char *path, size_t max_bytes, char **text, size_t *l
  * @retval other   the negative errno of opening the file
  */
 int hx_host_png_complete(const char *path);
+
+/**
+ * @brief Whether path is a JPEG cut short: it starts with the start-of-image
+ *        marker but does not end with the end-of-image marker (FF D9; zero
+ *        padding after it allowed).  A decoder reads such a file without an
+ *        error, filling the missing rows with grey.
+ * @return true for such a file; false for a whole JPEG, another format, or
+ *         a file that cannot be read (for its reader to report)
+ */
+bool hx_host_jpeg_cut_short(const char *path);
 
 #ifdef __cplusplus
 }
