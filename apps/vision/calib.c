@@ -137,10 +137,10 @@ static int check_cameras(const hx_vision_calib *c, const char *where, char *err,
     for (int s = 0; s < 2; s++)
         for (int a = 0; a < 2; a++) { /* x: fx K[0][0], cx K[0][2]; y: fy K[1][1], cy K[1][2] */
             const double f = c->K[s][4 * a], p = c->K[s][3 * a + 2];
-            if (!(f > 0.0) || !isfinite(f)) {
+            if (!(f >= 1.0) || !isfinite(f)) {
                 say(err, err_size,
-                    "%s'K%d' entry [%d][%d] (f%c) is %g px, not a positive focal length", where,
-                    s + 1, a, a, "xy"[a], f);
+                    "%s'K%d' entry [%d][%d] (f%c) is %g px, not a focal length (at least 1 px)",
+                    where, s + 1, a, a, "xy"[a], f);
                 return -1;
             }
             if (!(p >= 0.0 && p <= size[a])) {
@@ -149,6 +149,46 @@ static int check_cameras(const hx_vision_calib *c, const char *where, char *err,
                 return -1;
             }
         }
+    return 0;
+}
+
+/*
+ * Whether the rectification is one: R1 and R2 rotations (R Rᵀ = I to 1e-6,
+ * det +1), P1 and P2 projections with the last row [0 0 1 0] and a focal
+ * length of at least 1 px.  A file edited by hand, or written by another
+ * tool, that breaks one makes every frame's coordinates NaN or infinite,
+ * reported then as a wrong match.  0, or -1 with the message.
+ */
+static int check_rectification(const hx_vision_calib *c, const char *where, char *err,
+                               size_t err_size)
+{
+    for (int s = 0; s < 2; s++) {
+        const double *r = c->Rr[s], *p = c->P[s];
+        double worst = 0.0;
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++) {
+                double dot = r[3 * i] * r[3 * j] + r[3 * i + 1] * r[3 * j + 1] +
+                             r[3 * i + 2] * r[3 * j + 2];
+                worst = fmax(worst, fabs(dot - (i == j ? 1.0 : 0.0)));
+            }
+        double det = r[0] * (r[4] * r[8] - r[5] * r[7]) - r[1] * (r[3] * r[8] - r[5] * r[6]) +
+                     r[2] * (r[3] * r[7] - r[4] * r[6]);
+        if (!(worst <= 1e-6) || !(det > 0.0)) {
+            say(err, err_size, "%s'R%d' is not a rotation (R R^T differs from I by %g, det %g)",
+                where, s + 1, worst, det);
+            return -1;
+        }
+        if (!(p[8] == 0.0 && p[9] == 0.0 && p[10] == 1.0 && p[11] == 0.0)) {
+            say(err, err_size, "%s'P%d' row [2] is [%g %g %g %g], not a projection's [0 0 1 0]",
+                where, s + 1, p[8], p[9], p[10], p[11]);
+            return -1;
+        }
+        if (!(p[0] >= 1.0 && p[5] >= 1.0)) {
+            say(err, err_size, "%s'P%d' focal lengths are %g and %g px, not at least 1 px", where,
+                s + 1, p[0], p[5]);
+            return -1;
+        }
+    }
     return 0;
 }
 
@@ -450,7 +490,8 @@ int hx_vision_calib_load(const char *path, hx_vision_calib *out, char *err, size
         c.length_unit = c.square_mm == 1.0 ? HX_VISION_LENGTH_SQUARES : HX_VISION_LENGTH_MM;
     char where[HX_HOST_OUT_PATH_MAX + 16];
     snprintf(where, sizeof where, "%s: key ", path);
-    if (check_cameras(&c, where, err, err_size) != 0)
+    if (check_cameras(&c, where, err, err_size) != 0 ||
+        check_rectification(&c, where, err, err_size) != 0)
         return HX_CALIB_EVALUE;
     rc = hx_vision_calib_rig(&c, &c.rig);
     if (rc != HX_OK) {

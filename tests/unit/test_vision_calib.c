@@ -1020,8 +1020,9 @@ static void save_refused(const hx_vision_calib *c, const char *path, const char 
 /*
  * Values no calibration has are refused at load, naming the file, the key
  * and the entry, rather than failing every frame later: a non-finite entry
- * of any matrix, a focal length that is not positive, a principal point
- * outside the image, a square size that is not positive, an image size
+ * of any matrix, a focal length below 1 px, a principal point outside the
+ * image, a rectification that is none (R1 or R2 not a rotation, P1 or P2
+ * not a projection), a square size that is not positive, an image size
  * that is not a whole number.  rms_px and epipolar_px of .nan (unknown,
  * hx-render's sets) still load.
  */
@@ -1049,10 +1050,28 @@ static void nonsense_values_refused(void **state)
     save_refused(&c, path, "key 'Q' entry [3][3]", "not a finite number");
     c = good;
     c.K[0][0] = 0.0;
-    save_refused(&c, path, "key 'K1' entry [0][0] (fx)", "not a positive focal length");
+    save_refused(&c, path, "key 'K1' entry [0][0] (fx)", "not a focal length (at least 1 px)");
     c = good;
     c.K[1][4] = -500.0;
-    save_refused(&c, path, "key 'K2' entry [1][1] (fy)", "not a positive focal length");
+    save_refused(&c, path, "key 'K2' entry [1][1] (fy)", "not a focal length (at least 1 px)");
+    c = good;
+    c.K[0][0] = 1e-300; /* positive, and every undistorted point infinite */
+    save_refused(&c, path, "key 'K1' entry [0][0] (fx)", "not a focal length (at least 1 px)");
+    /* a rectification that is none: every frame's coordinates were NaN or
+     * infinite, and reported as a wrong match */
+    c = good;
+    memset(c.Rr[0], 0, sizeof c.Rr[0]);
+    save_refused(&c, path, "key 'R1' is not a rotation", "differs from I by 1");
+    c = good;
+    for (int k = 0; k < 3; k++) /* a reflection: rows still orthonormal */
+        c.Rr[1][3 + k] = -c.Rr[1][3 + k];
+    save_refused(&c, path, "key 'R2' is not a rotation", "det -1");
+    c = good;
+    c.P[0][10] = 0.0;
+    save_refused(&c, path, "key 'P1' row [2] is [0 0 0 0]", "not a projection's [0 0 1 0]");
+    c = good;
+    c.P[1][0] = c.P[1][5] = 1e-3;
+    save_refused(&c, path, "key 'P2' focal lengths are 0.001 and 0.001 px", "at least 1 px");
     c = good;
     c.K[1][2] = 934.0; /* the image is 640 px wide */
     save_refused(&c, path, "key 'K2' entry [0][2] (cx)", "outside the 640x480 image");
