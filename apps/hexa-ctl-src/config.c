@@ -517,8 +517,6 @@ int ctl_config_load(ctl_config *c, const char *path, char *msg, size_t msg_size)
         return -1;
     }
     snprintf(c->source, sizeof c->source, "%s", path);
-    /* An editor's UTF-8 byte-order mark is no part of the first line. */
-    size_t skip = len >= 3 && memcmp(text, "\xEF\xBB\xBF", 3) == 0 ? 3 : 0;
     /* Room for a line and a section name as long as it: the parser runs out
      * of room only after a line longer than CTL_CONFIG_LINE_MAX, which is
      * refused below. */
@@ -527,11 +525,12 @@ int ctl_config_load(ctl_config *c, const char *path, char *msg, size_t msg_size)
     memset(&x, 0, sizeof x);
     x.c = c;
     hx_ini_error err = {0, NULL};
-    int rc = hx_ini_parse(text + skip, len - skip, scratch, sizeof scratch, on_key, &x, &err);
+    int rc = hx_ini_parse(text, len, scratch, sizeof scratch, on_key, &x, &err);
     /* The first error in the file: a line too long at or before the one the
      * parser stopped at (the parser takes some longer lines). */
     size_t long_n = 0;
-    unsigned long_line = first_long_line(text + skip, len - skip, rc == HX_OK ? UINT_MAX : err.line,
+    size_t bom = hx_ini_bom_len(text, len);
+    unsigned long_line = first_long_line(text + bom, len - bom, rc == HX_OK ? UINT_MAX : err.line,
                                          CTL_CONFIG_LINE_MAX, &long_n);
     free(text);
     if (long_line != 0) {

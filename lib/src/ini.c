@@ -39,6 +39,11 @@ static void strip_inline_comment(char *s)
         }
 }
 
+size_t hx_ini_bom_len(const char *text, size_t len)
+{
+    return text != NULL && len >= 3 && memcmp(text, "\xEF\xBB\xBF", 3) == 0 ? 3u : 0u;
+}
+
 int hx_ini_parse(const char *text, size_t len, char *scratch, size_t scratch_size,
                  hx_ini_handler handler, void *ctx, hx_ini_error *err)
 {
@@ -49,7 +54,8 @@ int hx_ini_parse(const char *text, size_t len, char *scratch, size_t scratch_siz
     section[0] = '\0';
     size_t section_len = 0;
     unsigned line_no = 0;
-    size_t pos = 0;
+    /* an editor's UTF-8 byte-order mark is no part of the first line */
+    size_t pos = hx_ini_bom_len(text, len);
     while (pos < len) {
         line_no++;
         size_t end = pos;

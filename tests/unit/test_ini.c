@@ -66,6 +66,26 @@ static void sections_keys_comments(void **state)
     assert_int_equal(r.lines[5], 11);
 }
 
+/* An editor's UTF-8 byte-order mark (EF BB BF) before the first line is
+ * skipped, and only there: the first line is still line 1. */
+static void byte_order_mark_is_skipped(void **state)
+{
+    (void)state;
+    record r = {0};
+    hx_ini_error err;
+    assert_int_equal(parse("\xEF\xBB\xBF[a]\nk = v\n", &r, &err), HX_OK);
+    assert_int_equal(r.n, 1);
+    assert_string_equal(r.seen[0], "a|k|v");
+    assert_int_equal(r.lines[0], 2);
+    assert_int_equal(hx_ini_bom_len("\xEF\xBB\xBFx", 4), 3);
+    assert_int_equal(hx_ini_bom_len("\xEF\xBB", 2), 0);
+    assert_int_equal(hx_ini_bom_len("[a]", 3), 0);
+    assert_int_equal(hx_ini_bom_len(NULL, 3), 0);
+    record r2 = {0};
+    assert_int_equal(parse("[a]\n\xEF\xBB\xBFk = v\n", &r2, &err), HX_OK); /* a key, not a mark */
+    assert_string_equal(r2.seen[0], "a|\xEF\xBB\xBFk|v");
+}
+
 static void bad_lines_name_their_line(void **state)
 {
     (void)state;
@@ -329,6 +349,7 @@ static void ints_and_bools(void **state)
 
 static const struct CMUnitTest tests[] = {
     cmocka_unit_test(sections_keys_comments),
+    cmocka_unit_test(byte_order_mark_is_skipped),
     cmocka_unit_test(bad_lines_name_their_line),
     cmocka_unit_test(handler_rejection_stops_at_its_line),
     cmocka_unit_test(repeated_key_reaches_the_handler_again),

@@ -16,7 +16,9 @@
  * handler again, in file order: the programs take the last, so that a file
  * can be shipped settings followed by overrides (tools/demo and the tests
  * write theirs so).  Keys and section names are case-sensitive.  Numbers
- * are parsed without the C locale (a decimal point is always '.').
+ * are parsed without the C locale (a decimal point is always '.').  A
+ * UTF-8 byte-order mark that an editor put before the first line is
+ * skipped.
  */
 #ifndef HEXAVIS_INI_H
 #define HEXAVIS_INI_H
@@ -42,6 +44,13 @@ typedef struct hx_ini_error {
     unsigned line;    /**< 1-based line number; 0 when no line is at fault */
     const char *what; /**< static text: "expected 'key = value'", ... or NULL */
 } hx_ini_error;
+
+/**
+ * @brief The length of the UTF-8 byte-order mark text starts with: 3, or 0
+ *        without one (hx_ini_parse() skips it; a reader that measures lines
+ *        itself skips it too).
+ */
+size_t hx_ini_bom_len(const char *text, size_t len);
 
 /**
  * @brief Walk INI text and call the handler for every key.
