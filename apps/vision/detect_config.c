@@ -67,22 +67,25 @@ static int set_u8(uint8_t *dst, const char *value, int max, const char **why)
     return HX_OK;
 }
 
-static int set_float(float *dst, const char *value, float lo, float hi, const char **why)
+/* expected: what the key takes, as the message says it ("expected ...") */
+static int set_float(float *dst, const char *value, float lo, float hi, const char *expected,
+                     const char **why)
 {
     float v;
     if (hx_ini_parse_float(value, &v) != HX_OK || !(v >= lo && v <= hi)) {
-        *why = "number missing or out of its range";
+        *why = expected;
         return HX_EINVAL;
     }
     *dst = v;
     return HX_OK;
 }
 
-static int set_int(int *dst, const char *value, int lo, int hi, const char **why)
+static int set_int(int *dst, const char *value, int lo, int hi, const char *expected,
+                   const char **why)
 {
     int32_t v;
     if (hx_ini_parse_int(value, &v) != HX_OK || v < lo || v > hi) {
-        *why = "whole number missing or out of its range";
+        *why = expected;
         return HX_EINVAL;
     }
     *dst = (int)v;
@@ -124,7 +127,7 @@ int hx_detect_config_set(hx_detect_config *cfg, const char *section, const char 
         if (strcmp(key, "s_max") == 0) return set_u8(&r->s_max, value, 255, why);
         if (strcmp(key, "v_min") == 0) return set_u8(&r->v_min, value, 255, why);
         if (strcmp(key, "v_max") == 0) return set_u8(&r->v_max, value, 255, why);
-        if (strcmp(key, "tag_id") == 0) return set_int(&cfg->tag_id[id], value, 0, 586, why);
+        if (strcmp(key, "tag_id") == 0) return set_int(&cfg->tag_id[id], value, 0, 586, "expected a tag36h11 ID, 0..586", why);
         *why = "unknown key: expected h_min, h_max, s_min, s_max, v_min, v_max or tag_id";
         return HX_EINVAL;
     }
@@ -141,18 +144,40 @@ int hx_detect_config_set(hx_detect_config *cfg, const char *section, const char 
         }
         return HX_OK;
     }
-    if (strcmp(key, "min_area_px") == 0) return set_float(&cfg->min_area_px, value, 0.0f, 1e8f, why);
-    if (strcmp(key, "max_area_px") == 0) return set_float(&cfg->max_area_px, value, 0.0f, 1e8f, why);
-    if (strcmp(key, "min_circularity") == 0) return set_float(&cfg->min_circularity, value, 0.0f, 1.0f, why);
-    if (strcmp(key, "min_axis_ratio") == 0) return set_float(&cfg->min_axis_ratio, value, 0.0f, 1.0f, why);
-    if (strcmp(key, "max_fill_error") == 0) return set_float(&cfg->max_fill_error, value, 0.0f, 1.0f, why);
-    if (strcmp(key, "max_colour_overlap") == 0) return set_float(&cfg->max_colour_overlap, value, 0.0f, 1.0f, why);
-    if (strcmp(key, "border_margin_px") == 0) return set_float(&cfg->border_margin_px, value, 0.0f, 1000.0f, why);
-    if (strcmp(key, "open_kernel_px") == 0) return set_int(&cfg->open_kernel_px, value, 0, 31, why);
-    if (strcmp(key, "max_hamming") == 0) return set_int(&cfg->max_hamming, value, 0, 2, why);
-    if (strcmp(key, "min_decision_margin") == 0) return set_float(&cfg->min_decision_margin, value, 0.0f, 1e6f, why);
-    if (strcmp(key, "quad_decimate") == 0) return set_float(&cfg->quad_decimate, value, 1.0f, 16.0f, why);
-    if (strcmp(key, "threads") == 0) return set_int(&cfg->threads, value, 1, 64, why);
+    const struct {
+        const char *key;
+        float *dst;
+        float lo, hi;
+        const char *expected;
+    } floats[] = {
+        {"min_area_px", &cfg->min_area_px, 0.0f, 1e8f, "expected a number of px^2, 0..1e8"},
+        {"max_area_px", &cfg->max_area_px, 0.0f, 1e8f, "expected a number of px^2, 0..1e8"},
+        {"min_circularity", &cfg->min_circularity, 0.0f, 1.0f, "expected a number 0..1"},
+        {"min_axis_ratio", &cfg->min_axis_ratio, 0.0f, 1.0f, "expected a number 0..1"},
+        {"max_fill_error", &cfg->max_fill_error, 0.0f, 1.0f, "expected a number 0..1"},
+        {"max_colour_overlap", &cfg->max_colour_overlap, 0.0f, 1.0f, "expected a number 0..1"},
+        {"border_margin_px", &cfg->border_margin_px, 0.0f, 1000.0f,
+         "expected a number of px, 0..1000"},
+        {"min_decision_margin", &cfg->min_decision_margin, 0.0f, 1e6f, "expected a number 0..1e6"},
+        {"quad_decimate", &cfg->quad_decimate, 1.0f, 16.0f, "expected a number 1..16"},
+    };
+    const struct {
+        const char *key;
+        int *dst;
+        int lo, hi;
+        const char *expected;
+    } ints[] = {
+        {"open_kernel_px", &cfg->open_kernel_px, 0, 31, "expected a whole number of px, 0..31"},
+        {"max_hamming", &cfg->max_hamming, 0, 2, "expected a whole number 0..2"},
+        {"threads", &cfg->threads, 1, 64, "expected a whole number 1..64"},
+    };
+    for (size_t k = 0; k < sizeof floats / sizeof floats[0]; k++)
+        if (strcmp(key, floats[k].key) == 0)
+            return set_float(floats[k].dst, value, floats[k].lo, floats[k].hi, floats[k].expected,
+                             why);
+    for (size_t k = 0; k < sizeof ints / sizeof ints[0]; k++)
+        if (strcmp(key, ints[k].key) == 0)
+            return set_int(ints[k].dst, value, ints[k].lo, ints[k].hi, ints[k].expected, why);
     *why = "unknown key in [detect]";
     return HX_EINVAL;
 }
@@ -219,6 +244,7 @@ typedef struct load_ctx {
     void *cfg;
     const char *unknown_section;
     const char *why;
+    char what[160]; /* "[section] key = value" of the line refused */
     unsigned tag_line[HX_MARKER_COUNT];
 } load_ctx;
 
@@ -227,6 +253,8 @@ static int load_key(void *vctx, const char *section, const char *key, const char
 {
     load_ctx *ctx = vctx;
     int rc = ctx->set(ctx->cfg, section, key, value, &ctx->why);
+    if (rc != HX_OK)
+        snprintf(ctx->what, sizeof ctx->what, "[%.40s] %.40s = %.60s: ", section, key, value);
     if (rc == 1) {
         ctx->why = ctx->unknown_section;
         return HX_EINVAL;
@@ -242,14 +270,15 @@ int hx_vision_ini_load(hx_vision_ini_setter set, void *cfg, const hx_detect_conf
                        const char *name, char *msg, size_t msg_size)
 {
     char scratch[1100];
-    load_ctx ctx = {set, cfg, unknown_section, NULL, {0}};
+    load_ctx ctx = {set, cfg, unknown_section, NULL, "", {0}};
     hx_ini_error err = {0, NULL};
     if (set == NULL || cfg == NULL || detect == NULL || text == NULL)
         return HX_EINVAL;
     int rc = hx_ini_parse(text, len, scratch, sizeof scratch, load_key, &ctx, &err);
     if (rc != HX_OK) {
         if (msg != NULL && msg_size > 0u)
-            snprintf(msg, msg_size, "%s:%u: %s", name != NULL ? name : "<text>", err.line,
+            snprintf(msg, msg_size, "%s:%u: %s%s", name != NULL ? name : "<text>", err.line,
+                     ctx.why != NULL ? ctx.what : "",
                      ctx.why != NULL ? ctx.why
                                      : (err.what != NULL ? err.what : hx_status_str(rc)));
         return rc;

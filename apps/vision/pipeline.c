@@ -309,9 +309,9 @@ int hx_vision_config_set(hx_vision_config *cfg, const char *section, const char 
         if (strcmp(key, "robot_from_cam_zyx_deg") == 0) {
             rc = parse_floats(value, f, 3, 360.0f);
             if (rc != HX_OK) {
-                *why = rc == HX_ENOSPC ? "robot_from_cam_zyx_deg: out of memory"
-                                       : "robot_from_cam_zyx_deg: expected three angles in "
-                                         "degrees, alpha beta gamma, each within -360..360";
+                *why = rc == HX_ENOSPC ? "out of memory"
+                                       : "expected three angles in degrees, alpha beta "
+                                         "gamma, each within -360..360";
                 return rc;
             }
             const float k = 3.14159265f / 180.0f;
@@ -321,9 +321,9 @@ int hx_vision_config_set(hx_vision_config *cfg, const char *section, const char 
         if (strcmp(key, "robot_from_cam_t_mm") == 0) {
             rc = parse_floats(value, f, 3, 10000.0f);
             if (rc != HX_OK) {
-                *why = rc == HX_ENOSPC ? "robot_from_cam_t_mm: out of memory"
-                                       : "robot_from_cam_t_mm: expected three lengths in mm, "
-                                         "x y z, each within -10000..10000 (10 m)";
+                *why = rc == HX_ENOSPC ? "out of memory"
+                                       : "expected three lengths in mm, x y z, each "
+                                         "within -10000..10000 (10 m)";
                 return rc;
             }
             cfg->pose.robot_from_cam.t = hx_vec3_make(f[0], f[1], f[2]);

@@ -265,7 +265,21 @@ static void thresholds_ini(void **state)
     const char range[] = "[marker.red]\ns_min = 100\n\nh_max = 200\n";
     assert_int_equal(hx_detect_config_load(&cfg, range, strlen(range), "thr.ini", msg, sizeof msg),
                      HX_EINVAL);
-    assert_string_equal(msg, "thr.ini:4: expected a whole number 0..179 (OpenCV hue)");
+    assert_string_equal(msg, "thr.ini:4: [marker.red] h_max = 200: expected a whole number "
+                             "0..179 (OpenCV hue)");
+    /* each key's range, with the key and the value refused */
+    const char frange[] = "[detect]\nmin_circularity = 2\n";
+    assert_int_equal(hx_detect_config_load(&cfg, frange, strlen(frange), "t.ini", msg, sizeof msg),
+                     HX_EINVAL);
+    assert_string_equal(msg, "t.ini:2: [detect] min_circularity = 2: expected a number 0..1");
+    const char irange[] = "[detect]\nthreads = 0\n";
+    assert_int_equal(hx_detect_config_load(&cfg, irange, strlen(irange), "t.ini", msg, sizeof msg),
+                     HX_EINVAL);
+    assert_string_equal(msg, "t.ini:2: [detect] threads = 0: expected a whole number 1..64");
+    /* an editor's byte-order mark is no part of the first line */
+    const char bom[] = "\xEF\xBB\xBF[detect]\nthreads = 2\n";
+    assert_int_equal(hx_detect_config_load(&cfg, bom, strlen(bom), "t.ini", msg, sizeof msg), HX_OK);
+    assert_int_equal(cfg.threads, 2);
 
     const char syntax[] = "[marker.green]\nh_min 40\n";
     assert_int_equal(hx_detect_config_load(&cfg, syntax, strlen(syntax), "t.ini", msg, sizeof msg),
@@ -275,12 +289,12 @@ static void thresholds_ini(void **state)
     const char colour[] = "[marker.purple]\nh_min = 1\n";
     assert_int_equal(hx_detect_config_load(&cfg, colour, strlen(colour), "t.ini", msg, sizeof msg),
                      HX_EINVAL);
-    assert_non_null(strstr(msg, "t.ini:2: unknown marker"));
+    assert_non_null(strstr(msg, "t.ini:2: [marker.purple] h_min = 1: unknown marker"));
 
     const char section[] = "[detect]\nthreads = 2\n[camera]\nx = 1\n";
     assert_int_equal(hx_detect_config_load(&cfg, section, strlen(section), "t.ini", msg, sizeof msg),
                      HX_EINVAL);
-    assert_non_null(strstr(msg, "t.ini:4: unknown section"));
+    assert_non_null(strstr(msg, "t.ini:4: [camera] x = 1: unknown section"));
 }
 
 /* One tag for two markers would go to one of them, the other "missing":

@@ -181,8 +181,8 @@ static void config_ini(void **state)
     assert_int_equal(cfg.detect.hsv[HX_MARKER_RED].h_max, 8);
     const char bad[] = "[pose]\nrobot_from_cam_t_mm = 1 2\n";
     assert_int_equal(hx_vision_config_load(&cfg, bad, strlen(bad), "v.ini", msg, sizeof msg), HX_EINVAL);
-    assert_string_equal(msg, "v.ini:2: robot_from_cam_t_mm: expected three lengths in mm, x y z, "
-                             "each within -10000..10000 (10 m)");
+    assert_string_equal(msg, "v.ini:2: [pose] robot_from_cam_t_mm = 1 2: expected three lengths "
+                             "in mm, x y z, each within -10000..10000 (10 m)");
     /* each in range, together impossible: named (hexa-ctl and hx-pose
      * both read their vision settings through this) */
     hx_vision_config fresh = hx_vision_default_config();
@@ -223,7 +223,7 @@ static void config_pose_values(void **state)
     cfg = hx_vision_default_config();
     assert_int_equal(hx_vision_config_load(&cfg, text, strlen(text), "v.ini", msg, sizeof msg),
                      HX_EINVAL);
-    assert_non_null(strstr(msg, "v.ini:2: robot_from_cam_t_mm: "));
+    assert_non_null(strstr(msg, "v.ini:2: [pose] robot_from_cam_t_mm = "));
     /* commas separate too; one after the third number is a fourth, empty */
     const char commas[] = "[pose]\nrobot_from_cam_t_mm = -4, 5,6\n";
     assert_int_equal(hx_vision_config_load(&cfg, commas, strlen(commas), "v.ini", msg, sizeof msg),
@@ -237,11 +237,11 @@ static void config_pose_values(void **state)
     static const struct {
         const char *text, *want;
     } out[] = {
-        {"[pose]\nrobot_from_cam_t_mm = 1e38 1e38 1e38\n", "v.ini:2: robot_from_cam_t_mm: "},
-        {"[pose]\n\nrobot_from_cam_t_mm = 0 0 10000.01\n", "v.ini:3: robot_from_cam_t_mm: "},
-        {"[pose]\nrobot_from_cam_t_mm = -10001 0 0\n", "v.ini:2: robot_from_cam_t_mm: "},
-        {"[pose]\nrobot_from_cam_zyx_deg = 0 0 361\n", "v.ini:2: robot_from_cam_zyx_deg: "},
-        {"[pose]\nrobot_from_cam_zyx_deg = -1e30 0 0\n", "v.ini:2: robot_from_cam_zyx_deg: "},
+        {"[pose]\nrobot_from_cam_t_mm = 1e38 1e38 1e38\n", "v.ini:2: [pose] robot_from_cam_t_mm = "},
+        {"[pose]\n\nrobot_from_cam_t_mm = 0 0 10000.01\n", "v.ini:3: [pose] robot_from_cam_t_mm = "},
+        {"[pose]\nrobot_from_cam_t_mm = -10001 0 0\n", "v.ini:2: [pose] robot_from_cam_t_mm = "},
+        {"[pose]\nrobot_from_cam_zyx_deg = 0 0 361\n", "v.ini:2: [pose] robot_from_cam_zyx_deg = "},
+        {"[pose]\nrobot_from_cam_zyx_deg = -1e30 0 0\n", "v.ini:2: [pose] robot_from_cam_zyx_deg = "},
     };
     for (size_t i = 0; i < sizeof out / sizeof out[0]; i++) {
         cfg = hx_vision_default_config();

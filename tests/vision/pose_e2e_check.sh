@@ -419,7 +419,7 @@ for f in t-big t-two; do
     "$POSE" --left "$D1/left.png" --right "$D1/right.png" --calib "$TMP/true.yaml" \
         --config "$TMP/$f.ini" >"$TMP/$f.out" 2>"$TMP/$f.err"; rc=$?
     check "[pose] $(sed -n 2p "$TMP/$f.ini"): exit 1 ($rc), no pose, the file:line and key named: $(head -c 300 "$TMP/$f.err")" \
-        test $rc -eq 1 -a ! -s "$TMP/$f.out" -a -n "$(grep -F "hx-pose: $TMP/$f.ini:2: robot_from_cam_t_mm" "$TMP/$f.err")"
+        test $rc -eq 1 -a ! -s "$TMP/$f.out" -a -n "$(grep -F "hx-pose: $TMP/$f.ini:2: [pose] robot_from_cam_t_mm = " "$TMP/$f.err")"
 done
 
 # Without a [pose] transform the pose is in the left rectified camera frame,
