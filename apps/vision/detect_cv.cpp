@@ -354,8 +354,29 @@ void set_reason(hx_detect_marker &m, const char *fmt, double a = 0.0, double b =
     std::snprintf(m.reason, sizeof m.reason, fmt, a, b, c);
 }
 
+// The largest saturation and value (OpenCV's 8-bit HSV: S = 255 (max -
+// min) / max, V = max) of any pixel: asked only when a marker has no pixel
+// in its range, to tell a grey or dark image from a marker out of view.
+void saturation_value_max(const cv::Mat &bgr, int *s_max, int *v_max)
+{
+    int s = 0, v = 0;
+    for (int y = 0; y < bgr.rows; y++) {
+        const uint8_t *p = bgr.ptr<uint8_t>(y);
+        for (int x = 0; x < bgr.cols; x++, p += 3) {
+            const int hi = std::max(p[0], std::max(p[1], p[2]));
+            const int lo = std::min(p[0], std::min(p[1], p[2]));
+            v = std::max(v, hi);
+            if (hi > 0)
+                s = std::max(s, (255 * (hi - lo) + hi / 2) / hi);
+        }
+    }
+    *s_max = s;
+    *v_max = v;
+}
+
 void detect_colour(hx_detector *d, const cv::Mat &bgr, hx_detect_result *out)
 {
+    int s_max = -1, v_max = -1; // saturation_value_max(), once it is asked
     const hx_detect_config &cfg = d->cfg;
     threshold(d, bgr);
     bool any[HX_MARKER_COUNT];
@@ -442,8 +463,21 @@ void detect_colour(hx_detector *d, const cv::Mat &bgr, hx_detect_result *out)
         m.candidates = (unsigned)good.size();
         if (good.empty()) {
             m.status = HX_DETECT_MISSING;
-            if (d->contours.empty())
-                set_reason(m, any[i] ? "only speckle in its HSV range" : "no pixel in its HSV range");
+            const hx_hsv_range &r = cfg.hsv[i];
+            if (d->contours.empty() && !any[i] && s_max < 0)
+                saturation_value_max(bgr, &s_max, &v_max);
+            if (d->contours.empty() && any[i])
+                set_reason(m, "only speckle in its HSV range");
+            else if (d->contours.empty() && s_max < r.s_min)
+                std::snprintf(m.reason, sizeof m.reason,
+                              "no pixel in its HSV range: image saturation at most %d < s_min %d "
+                              "(grey?)", s_max, (int)r.s_min);
+            else if (d->contours.empty() && v_max < r.v_min)
+                std::snprintf(m.reason, sizeof m.reason,
+                              "no pixel in its HSV range: image value at most %d < v_min %d "
+                              "(dark?)", v_max, (int)r.v_min);
+            else if (d->contours.empty())
+                set_reason(m, "no pixel in its HSV range");
             else
                 std::snprintf(m.reason, sizeof m.reason, "%u blob(s) rejected, largest: %.60s",
                               m.rejected, why);

@@ -215,6 +215,25 @@ static void missing_duplicate_ambiguous(void **state)
     assert_int_equal(r.m[HX_MARKER_GREEN].status, HX_DETECT_MISSING);
     assert_string_equal(r.m[HX_MARKER_GREEN].reason, "no pixel in its HSV range");
     printf("# red: %s\n# yellow: %s\n", r.m[HX_MARKER_RED].reason, r.m[HX_MARKER_YELLOW].reason);
+
+    /* a grey image (a camera in grey mode), and a dark one: said so.  By
+     * hand: grey 110 has saturation 0; BGR (0, 0, 12) saturation 255, value
+     * 12, below every marker's v_min */
+    char want[96];
+    c = canvas_new(110, 15);
+    assert_int_equal(hx_detect(d, &c->img, &r), HX_OK);
+    snprintf(want, sizeof want, "no pixel in its HSV range: image saturation at most 0 < s_min %d (grey?)",
+             cfg.hsv[HX_MARKER_BLUE].s_min);
+    assert_string_equal(r.m[HX_MARKER_BLUE].reason, want);
+    for (int k = 0; k < W * H; k++) {
+        c->px[3 * k] = c->px[3 * k + 1] = 0;
+        c->px[3 * k + 2] = 12;
+    }
+    assert_int_equal(hx_detect(d, &c->img, &r), HX_OK);
+    assert_true(cfg.hsv[HX_MARKER_GREEN].v_min > 12);
+    snprintf(want, sizeof want, "no pixel in its HSV range: image value at most 12 < v_min %d (dark?)",
+             cfg.hsv[HX_MARKER_GREEN].v_min);
+    assert_string_equal(r.m[HX_MARKER_GREEN].reason, want);
     hx_detector_destroy(d);
 
     /* Ranges that overlap: an orange disc (hue 9) is both red and yellow. */

@@ -158,7 +158,11 @@ static void drawn_pair(void **state)
     assert_int_equal(hx_vision_process(v, &l, &r, &res), HX_EDEGENERATE);
     assert_int_equal(res.failed_stage, HX_VISION_STAGE_DETECT);
     assert_int_equal(res.failed_side, 1);
-    assert_string_equal(res.reason, "right image: blue marker missing: no pixel in its HSV range");
+    /* grey everywhere (110, 110, 110): saturation 0 */
+    char grey[160];
+    snprintf(grey, sizeof grey, "right image: blue marker missing: no pixel in its HSV range: "
+             "image saturation at most 0 < s_min %d (grey?)", cfg.detect.hsv[HX_MARKER_BLUE].s_min);
+    assert_string_equal(res.reason, grey);
     hx_vision_destroy(v);
 }
 
