@@ -69,12 +69,13 @@ static int absolute(const char *name, char *out, size_t out_size, char *msg, siz
 
 /* Whether dir, as realpath() gives it, is a process's table of open
  * descriptors: /proc/PID/fd or /proc/PID/task/TID/fd (what /proc/self/fd
- * and /dev/fd lead to). */
-static bool is_descriptor_table(const char *dir)
+ * and /dev/fd lead to); *own: it is this process's. */
+static bool is_descriptor_table(const char *dir, bool *own)
 {
     const char *p = dir;
     if (strncmp(p, "/proc/", 6) != 0 || strspn(p + 6, "0123456789") == 0)
         return false;
+    *own = strtol(p + 6, NULL, 10) == (long)getpid();
     p += 6 + strspn(p + 6, "0123456789");
     if (strncmp(p, "/task/", 6) == 0) {
         if (strspn(p + 6, "0123456789") == 0)
@@ -87,12 +88,15 @@ static bool is_descriptor_table(const char *dir)
 /*
  * Whether name, or a link on the way from it, is an entry of a descriptor
  * table (/dev/stdout, /dev/fd/N, /proc/self/fd/N).  What the descriptor
- * has open, a pipe or a file the shell appends to, is written through it:
- * the link to a pipe cannot be followed by name, and a file reached so
- * must not be replaced by another under its name.
+ * has open, a pipe or a file the shell redirected to, is written through
+ * it: the link to a pipe cannot be followed by name, and a file reached so
+ * must not be replaced by another under its name.  *fd: the descriptor
+ * when the table is this process's (the one to write through, sharing its
+ * offset with what else the program writes there), else -1.
  */
-static bool names_a_descriptor(const char *name)
+static bool names_a_descriptor(const char *name, int *fd)
 {
+    *fd = -1;
     char cur[HX_HOST_OUT_PATH_MAX], dir[HX_HOST_OUT_PATH_MAX], target[HX_HOST_OUT_PATH_MAX];
     if (strlen(name) >= sizeof cur)
         return false;
@@ -103,11 +107,16 @@ static bool names_a_descriptor(const char *name)
         memcpy(dir, slash == NULL ? "." : cur, slash == NULL ? 1 : n);
         dir[slash == NULL ? 1 : n] = '\0';
         char *rdir = realpath(dir, NULL);
-        bool table = rdir != NULL && is_descriptor_table(rdir);
+        bool own = false, table = rdir != NULL && is_descriptor_table(rdir, &own);
         free(rdir);
-        struct stat st;
-        if (table)
+        if (table) {
+            const char *base = slash != NULL ? slash + 1 : cur;
+            if (own && base[0] != '\0' && strspn(base, "0123456789") == strlen(base) &&
+                strlen(base) < 10)
+                *fd = atoi(base);
             return true;
+        }
+        struct stat st;
         if (lstat(cur, &st) != 0 || !S_ISLNK(st.st_mode))
             return false;
         ssize_t len = readlink(cur, target, sizeof target);
@@ -129,7 +138,8 @@ int hx_host_out_resolve(const char *name, char *path, size_t path_size, bool *di
     *direct = false;
     if (name[0] == '\0')
         return fail(-EINVAL, msg, msg_size, "'': an empty file name");
-    if (names_a_descriptor(name)) {
+    int fd;
+    if (names_a_descriptor(name, &fd)) {
         if (stat(name, &st) != 0) {
             int e = errno; /* ENOENT: a descriptor not open */
             return fail(-e, msg, msg_size, "%s: %s", name, strerror(e));
@@ -210,10 +220,20 @@ int hx_host_out_open(hx_host_out *o, const char *name, const char *suffix, char 
         /* by the name given: a writer that picks the format from the
          * extension sees that of the name, not the device's */
         rc = absolute(name, o->file, sizeof o->file, msg, msg_size);
-        /* appended to: a device or FIFO does not care, and a file reached
-         * through a descriptor (/dev/stdout >> log) keeps what it holds */
-        if (rc == 0 && (o->f = fopen(o->file, "a")) == NULL) {
+        /* One of this process's descriptors is written through a copy of it,
+         * at the offset it shares with what else goes there (a log on
+         * /dev/stdout beside the program's messages: "> file" and ">> file"
+         * as the shell opened them); any other name is appended to, which
+         * a device or FIFO does not mind. */
+        int fd = -1;
+        if (rc == 0)
+            names_a_descriptor(name, &fd);
+        int copy = fd >= 0 ? dup(fd) : -1;
+        if (rc == 0 && (fd >= 0 ? (copy < 0 || (o->f = fdopen(copy, "w")) == NULL)
+                                : (o->f = fopen(o->file, "a")) == NULL)) {
             int e = errno;
+            if (copy >= 0)
+                close(copy);
             rc = fail(-e, msg, msg_size, "%s: cannot open: %s", name, strerror(e));
         }
     } else if (rc == 0) {

@@ -302,6 +302,20 @@ static void descriptor_names_are_written_through(void **state)
     assert_true(after.st_ino == before.st_ino);
     assert_int_equal(names_in(scratch, ".log.txt.part-"), 0);
 
+    /* a descriptor opened as "> file" opens it (no O_APPEND), and the
+     * program writes there itself too: the log goes between, at the offset
+     * they share, and overwrites nothing */
+    fd = open(at("shared.txt"), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    assert_true(fd >= 0);
+    snprintf(name, sizeof name, "/dev/fd/%d", fd);
+    assert_int_equal(write(fd, "mine\n", 5), 5);
+    assert_int_equal(hx_host_out_open(&o, name, NULL, msg, sizeof msg), 0);
+    assert_int_equal(hx_host_out_printf(&o, "log\n"), 0);
+    assert_int_equal(hx_host_out_commit(&o, msg, sizeof msg), 0);
+    assert_int_equal(write(fd, "more\n", 5), 5);
+    assert_int_equal(close(fd), 0);
+    assert_holds(at("shared.txt"), "mine\nlog\nmore\n", 14);
+
     /* the descriptor closed: nothing open there to write to */
     assert_int_equal(hx_host_out_open(&o, name, NULL, msg, sizeof msg), -ENOENT);
     assert_non_null(strstr(msg, name));
