@@ -19,8 +19,10 @@
  * A NAME that exists and is not a regular file (/dev/null, /dev/full, a
  * FIFO) is written directly: there is nothing to rename.  So is one that
  * leads to an open descriptor (/dev/stdout, /dev/fd/N, /proc/self/fd/N):
- * the pipe or file it has open is appended to, never replaced, as a shell
- * redirection (even ">> log") means.
+ * the pipe or file it has open is never replaced; one of this process's is
+ * written through a copy of the descriptor, at the offset it shares with
+ * the program's own writes there, as a shell redirection means ("> log"
+ * and ">> log" alike), another process's is appended to.
  *
  * Use: hx_host_out_open(), then write to o->f (or let a writer that takes a
  * file name write o->file, leaving o->f unused), then hx_host_out_commit()
