@@ -131,15 +131,17 @@ static bool names_a_descriptor(const char *name, int *fd)
     return false;
 }
 
-int hx_host_out_resolve(const char *name, char *path, size_t path_size, bool *direct, char *msg,
-                        size_t msg_size)
+/* hx_host_out_resolve(), and in *fd the descriptor to write through
+ * (names_a_descriptor()), else -1. */
+static int resolve(const char *name, char *path, size_t path_size, bool *direct, int *fd,
+                   char *msg, size_t msg_size)
 {
     struct stat st;
     *direct = false;
+    *fd = -1;
     if (name[0] == '\0')
         return fail(-EINVAL, msg, msg_size, "'': an empty file name");
-    int fd;
-    if (names_a_descriptor(name, &fd)) {
+    if (names_a_descriptor(name, fd)) {
         if (stat(name, &st) != 0) {
             int e = errno; /* ENOENT: a descriptor not open */
             return fail(-e, msg, msg_size, "%s: %s", name, strerror(e));
@@ -187,6 +189,13 @@ int hx_host_out_resolve(const char *name, char *path, size_t path_size, bool *di
     return 0;
 }
 
+int hx_host_out_resolve(const char *name, char *path, size_t path_size, bool *direct, char *msg,
+                        size_t msg_size)
+{
+    int fd;
+    return resolve(name, path, path_size, direct, &fd, msg, msg_size);
+}
+
 /* DIR/.BASE.part-XXXXXX then suffix beside path (absolute, as resolved),
  * created (mode 0600); its descriptor, or a negative errno with msg. */
 static int make_temp(const char *name, const char *path, const char *suffix, char *file,
@@ -215,7 +224,8 @@ int hx_host_out_open(hx_host_out *o, const char *name, const char *suffix, char 
     memset(o, 0, sizeof *o);
     if (strlen(name) >= sizeof o->name)
         return fail(-ENAMETOOLONG, msg, msg_size, "%.80s...: the name is too long", name);
-    int rc = hx_host_out_resolve(name, o->path, sizeof o->path, &o->direct, msg, msg_size);
+    int desc;
+    int rc = resolve(name, o->path, sizeof o->path, &o->direct, &desc, msg, msg_size);
     if (rc == 0 && o->direct) {
         /* by the name given: a writer that picks the format from the
          * extension sees that of the name, not the device's */
@@ -225,11 +235,8 @@ int hx_host_out_open(hx_host_out *o, const char *name, const char *suffix, char 
          * /dev/stdout beside the program's messages: "> file" and ">> file"
          * as the shell opened them); any other name is appended to, which
          * a device or FIFO does not mind. */
-        int fd = -1;
-        if (rc == 0)
-            names_a_descriptor(name, &fd);
-        int copy = fd >= 0 ? dup(fd) : -1;
-        if (rc == 0 && (fd >= 0 ? (copy < 0 || (o->f = fdopen(copy, "w")) == NULL)
+        int copy = rc == 0 && desc >= 0 ? dup(desc) : -1;
+        if (rc == 0 && (desc >= 0 ? (copy < 0 || (o->f = fdopen(copy, "w")) == NULL)
                                 : (o->f = fopen(o->file, "a")) == NULL)) {
             int e = errno;
             if (copy >= 0)
