@@ -33,8 +33,7 @@ hx_drive_config hx_drive_default_config(uint8_t node_id)
 /*
  * 0x1005 and 0x1014 (CiA 301 §7.5.2.5, §7.5.2.17): reserved bits clear,
  * and a restricted CAN-ID (hx_co_id_restricted()) refused; the EMCY's
- * CAN-ID changes only while the object does not exist (bit 31 set), as a
- * PDO's does.
+ * CAN-ID changes as a PDO's does (hx_co_cob_id_change_ok()).
  */
 static uint32_t cob_hook(void *ctx, const hx_od_entry *e, const uint8_t *data, size_t size)
 {
@@ -46,12 +45,9 @@ static uint32_t cob_hook(void *ctx, const hx_od_entry *e, const uint8_t *data, s
         return (v & COBID_SYNC_RESERVED) || hx_co_id_restricted(id) ? HX_SDO_ABORT_INVALID_VALUE
                                                                       : 0;
     hx_od_entry_get_int(e, &old); /* the value in force: the hook runs before the store */
-    bool exists = (v & HX_CO_COBID_INVALID) == 0;
-    bool existed = ((uint32_t)old & HX_CO_COBID_INVALID) == 0;
-    if ((v & COBID_EMCY_RESERVED) || (exists && hx_co_id_restricted(id)) ||
-        (exists && existed && id != ((uint32_t)old & HX_CAN_SFF_MASK)))
-        return HX_SDO_ABORT_INVALID_VALUE;
-    return 0;
+    return (v & COBID_EMCY_RESERVED) || !hx_co_cob_id_change_ok((uint32_t)old, v)
+               ? HX_SDO_ABORT_INVALID_VALUE
+               : 0;
 }
 
 static uint32_t sim_error_hook(void *ctx, const hx_od_entry *e, const uint8_t *data, size_t size)

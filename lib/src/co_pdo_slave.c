@@ -164,10 +164,8 @@ static uint32_t write_comm(hx_pdo_slave_pdo *d, uint8_t sub, const uint8_t *data
     case 1: {
         uint32_t v = hx_co_get_u32(data);
         bool valid = (v & HX_CO_COBID_INVALID) == 0;
-        uint32_t id = v & HX_CAN_SFF_MASK;
-        if ((v & COBID_RESERVED_BITS) != 0 ||
-            (valid && is_valid(d) && id != (d->cob_id & HX_CAN_SFF_MASK)) ||
-            (valid && hx_co_id_restricted(id)) || (valid && d->map_count == 0))
+        if ((v & COBID_RESERVED_BITS) != 0 || !hx_co_cob_id_change_ok(d->cob_id, v) ||
+            (valid && d->map_count == 0))
             return HX_SDO_ABORT_INVALID_VALUE;
         if (valid != is_valid(d))
             restart(d);

@@ -72,6 +72,22 @@ static inline bool hx_co_id_restricted(uint32_t id)
            (id >= 0x601u && id <= 0x67Fu) || (id >= 0x6E0u && id <= 0x6FFu) || id >= 0x701u;
 }
 
+/**
+ * @return true when a COB-ID entry of a PDO or the EMCY may go from old to
+ *         v (CiA 301 §7.3.5, §7.5.2): a restricted CAN-ID is never made
+ *         valid, and the CAN-ID changes only while the object does not
+ *         exist (bit 31 set before or after).  Reserved bits, which differ
+ *         by entry, are the caller's to check.
+ */
+static inline bool hx_co_cob_id_change_ok(uint32_t old, uint32_t v)
+{
+    const bool valid = (v & HX_CO_COBID_INVALID) == 0;
+    const bool was_valid = (old & HX_CO_COBID_INVALID) == 0;
+    const uint32_t id = v & HX_CAN_SFF_MASK;
+    return !(valid && hx_co_id_restricted(id)) &&
+           !(valid && was_valid && id != (old & HX_CAN_SFF_MASK));
+}
+
 /** @return the COB-ID fc + node_id (no range check). */
 static inline uint32_t hx_co_cob_id(uint32_t fc, uint8_t node_id)
 {
