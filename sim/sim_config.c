@@ -745,12 +745,13 @@ static int dyn_check(const ini_ctx *x, char *err, size_t n)
 }
 
 /* The length of text before its first line longer than HX_SIM_INI_LINE_MAX
- * bytes, and that line's number in *line; len and 0 when there is none. */
+ * bytes (a byte-order mark is no part of line 1, as for hx_ini_parse()),
+ * and that line's number in *line; len and 0 when there is none. */
 static size_t before_long_line(const char *text, size_t len, unsigned *line)
 {
-    size_t start = 0;
+    size_t start = hx_ini_bom_len(text, len);
     *line = 1;
-    for (size_t i = 0; i < len; i++) {
+    for (size_t i = start; i < len; i++) {
         if (text[i] == '\n') {
             start = i + 1;
             ++*line;

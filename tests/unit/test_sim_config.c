@@ -372,8 +372,8 @@ static void arm_lighter_than_its_rod_allows_names_its_key(void **state)
 }
 
 /* A config line is at most 1024 bytes before its newline (--help,
- * sim/hexa-sim.ini), in whatever section; the lines before a longer one
- * are read first. */
+ * sim/hexa-sim.ini), in whatever section, a byte-order mark before line 1
+ * not counted; the lines before a longer one are read first. */
 static void line_limit_is_1024_bytes(void **state)
 {
     (void)state;
@@ -391,6 +391,13 @@ static void line_limit_is_1024_bytes(void **state)
     ini_rejects(text, 3, "1024 bytes");
     snprintf(text, sizeof text, "[sim]\nmdoe = lockstep\n%s\n", line);
     ini_rejects(text, 2, "mdoe");
+    /* an editor's byte-order mark is no part of line 1's 1024 bytes */
+    line[1024] = '\0';
+    snprintf(text, sizeof text, "\xEF\xBB\xBF%s\n[disturbances]\nvib_torque_nm = 0\n", line);
+    assert_int_equal(ini(text), 0);
+    line[1024] = 'x';
+    snprintf(text, sizeof text, "\xEF\xBB\xBF%s\n", line);
+    ini_rejects(text, 1, "1024 bytes");
 }
 
 static void defaults_and_shipped_values_pass(void **state)
